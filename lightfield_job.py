@@ -1,7 +1,7 @@
 """Light-field bakes of a Blender object (issue #7): one job class that the operator, the
-command line (`affine_bake lightfield …`) and the tests share, with the same shape as
-jobs.TextureBakeJob — `step(budget_s) -> done`, `progress`, `message`, `cancel()`,
-`run(progress, cancel)`.
+command line (`affine_bake lightfield …`) and the tests share, driven like
+jobs.TextureBakeJob by job_base.SlicedJob — `step(budget_s) -> done`, `progress`,
+`message`, `cancel()`, `run(progress, cancel)`.
 
 A job validates everything before any work (object, UVs, material, camera, grid, output
 folder and existing outputs), then refines the 4D light field (lightfield.refine4d),
@@ -18,7 +18,6 @@ the stats.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import shutil
@@ -28,10 +27,8 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from .bake import BakeCancelled
-from .bake import outputs as bake_outputs
+from .job_base import JobOutcome, SlicedJob, check_out_folder
 from .shader_nodes.errors import BakeInputError
 
 METHODS = ("aa", "raa", "ia", "mc")
@@ -68,18 +65,11 @@ class LightFieldRequest:
 
 
 @dataclass
-class LightFieldOutcome:
+class LightFieldOutcome(JobOutcome):
     """How a job ended: an error (bad input or a failure), or the figures and files."""
 
-    error: str | None = None
     bad_input: bool = False
-    summary: str = ""
-    stats: dict = field(default_factory=dict)
     files: dict = field(default_factory=dict)
-
-    @property
-    def stats_json(self) -> str:
-        return json.dumps(bake_outputs.json_safe(self.stats))
 
 
 def parse_grid(text: str) -> tuple[int, int]:
@@ -117,8 +107,12 @@ def request_from_scene(scene, obj) -> LightFieldRequest:
         material=obj.active_material.name if obj.active_material else None)
 
 
-class LightFieldJob:
-    """One light-field bake, driven in time slices or run to the end."""
+class LightFieldJob(SlicedJob):
+    """One light-field bake, driven in time slices or run to the end
+    (job_base.SlicedJob: step, run, cancel, result)."""
+
+    RUN_SLICE_S = 0.25
+    CANCELLED_TEXT = "light-field bake cancelled"
 
     def __init__(self, request: LightFieldRequest, scene=None) -> None:
         import bpy
@@ -126,20 +120,18 @@ class LightFieldJob:
         self.request = r = request
         self.scene = scene or bpy.context.scene
         self._check_request()
-        from .jobs import find_object
+        from .jobs import bake_material, find_object
 
         self.obj = find_object(r.object_name)
-        self.material = self._material()
+        self.material = bake_material(self.obj, r.material)
         self.camera = self._camera()
         self.grid = self._grid()
         self.warnings: list[str] = []
         self.sampler = self._sampler()
         self.out_dir = Path(r.out_dir).resolve()
         self._check_out_dir()
-        self.progress, self.message = 0.0, "starting"
-        self._started = time.perf_counter()
-        self._cancelled = False
-        self._outcome: LightFieldOutcome | None = None
+        self._begin()
+        self._done: LightFieldOutcome | None = None
         self._work_gen = self._work()
 
     @classmethod
@@ -171,26 +163,6 @@ class LightFieldJob:
                                  "each other")
         if not r.name or _lf_safe_name(r.name) != r.name:
             raise BakeInputError(f"name {r.name!r} must be letters, digits, - and _ only")
-
-    def _material(self):
-        from .operators.checks import why_not_bakeable
-
-        reason = why_not_bakeable(self.obj)
-        if reason:
-            raise BakeInputError(reason)
-        name = self.request.material
-        if name is None:
-            mat = self.obj.active_material
-            return mat or next(s.material for s in self.obj.material_slots if s.material)
-        import bpy
-
-        mat = bpy.data.materials.get(name)
-        if mat is None or all(slot.material != mat for slot in self.obj.material_slots):
-            raise BakeInputError(f'Object "{self.obj.name}" has no material "{name}" in its '
-                                 "slots: pick one of " + ", ".join(
-                                     s.material.name for s in self.obj.material_slots
-                                     if s.material))
-        return mat
 
     def _camera(self):
         import bpy
@@ -238,12 +210,7 @@ class LightFieldJob:
         return sampler
 
     def _check_out_dir(self) -> None:
-        path = self.out_dir
-        if path.exists() and not path.is_dir():
-            raise BakeInputError(f"Output folder {path} is a file: choose a folder")
-        probe = path if path.exists() else next((p for p in path.parents if p.exists()), None)
-        if probe is None or not os.access(probe, os.W_OK):
-            raise BakeInputError(f"Output folder {path} is not writable: choose another one")
+        check_out_folder(self.out_dir)
         if not self.request.overwrite:
             existing = [p for p in self.final_paths().values() if p.exists()]
             if existing:
@@ -257,47 +224,26 @@ class LightFieldJob:
         return output_paths(root or self.out_dir, r.name, self.grid, texture=r.texture,
                             views=r.views, bounds=r.method != "mc")
 
-    # driving ------------------------------------------------------------------------
-    def step(self, budget_s: float = 0.1) -> bool:
-        """Work for about `budget_s` seconds; True once the whole bake is finished."""
-        if self._outcome is not None:
-            return True
-        deadline = time.perf_counter() + budget_s
+    # driving (job_base.SlicedJob calls these) ---------------------------------------
+    def _advance(self) -> bool:
         try:
-            while True:
-                if self._cancelled:
-                    raise BakeCancelled("light-field bake cancelled")
-                next(self._work_gen)
-                if time.perf_counter() >= deadline:
-                    return False
+            next(self._work_gen)
         except StopIteration as done:
-            self._outcome = done.value
-        except BakeInputError as exc:
-            self._outcome = LightFieldOutcome(error=str(exc), bad_input=True)
-        except BakeCancelled:
-            raise
-        except Exception as exc:  # a failure: the staging folder is gone, report it
-            self._outcome = LightFieldOutcome(error=f"{type(exc).__name__}: {exc}")
-        return True
+            self._done = done.value
+            return True
+        return False
 
-    def run(self, progress=None, cancel=None) -> LightFieldOutcome:
-        """Run to the end; progress(fraction, message), cancel() -> bool are polled."""
-        while not self.step(0.25):
-            if progress:
-                progress(self.progress, self.message)
-            if cancel and cancel():
-                self.cancel()
-                raise BakeCancelled("light-field bake cancelled: nothing was written")
-        if progress:
-            progress(1.0, "done")
-        return self._outcome
+    def _finish(self) -> LightFieldOutcome:
+        return self._done
 
-    def result(self) -> LightFieldOutcome | None:
-        return self._outcome
+    def _failure(self, exc: Exception) -> LightFieldOutcome:
+        if isinstance(exc, BakeInputError):
+            return LightFieldOutcome(error=str(exc), bad_input=True)
+        # a failure: the staging folder is gone (the work's finally), report it
+        return LightFieldOutcome(error=f"{type(exc).__name__}: {exc}")
 
-    def cancel(self) -> None:
-        """Stop now: the staging folder is removed and the scene restored, nothing stays."""
-        self._cancelled = True
+    def _on_cancel(self) -> None:
+        """Stop now: closing the work removes the staging folder and restores the scene."""
         self._work_gen.close()
 
     # the work, as a generator of slices ---------------------------------------------
@@ -315,12 +261,13 @@ class LightFieldJob:
         from .lightfield import refine4d
 
         r, s = self.request, self.sampler
+        dt = refine4d.storage_dtype(r.half)  # half: float16 views in memory and file
         tex_end = 0.8 if r.views else 0.95
         auto = None
         if r.method == "mc":
             res = int(r.resolution)
             leaves = None
-            lf = yield from self._stage(refine4d.sample_regular_steps(s, res), 0.0, tex_end,
+            lf = yield from self._stage(refine4d.sample_regular_steps(s, res, dt), 0.0, tex_end,
                                         "sampling views")
         else:
             kw = dict(tolerance=r.tolerance, method=r.method,
@@ -340,7 +287,7 @@ class LightFieldJob:
                 res = int(r.resolution)
                 leaves = yield from self._stage(refine4d.refine_steps(s, res, **kw),
                                                 0.0, 0.6, "refining")
-            lf = yield from self._stage(refine4d.regular_steps(leaves, s, res), 0.6, tex_end,
+            lf = yield from self._stage(refine4d.regular_steps(leaves, s, res, dt), 0.6, tex_end,
                                         "building views")
         staging = self._staging_dir()
         committed = False
@@ -392,10 +339,8 @@ class LightFieldJob:
         adaptive = base["area_samples"] + lf.point_samples
         if auto:
             adaptive += auto["first_pass_area_samples"] if auto["chosen"] != AUTO_CAP else 0
-        if lf.lo is not None:
-            ok = lf.coverage
-            half = 0.5 * (lf.hi[:, ok].astype(np.float64) - lf.lo[:, ok])
-            base["texel_max_bound_halfwidth"] = float(np.nanmax(half)) if half.size else 0.0
+        if lf.lo is not None:  # a view at a time: no full-grid float64 temporaries
+            base["texel_max_bound_halfwidth"] = refine4d.max_bound_halfwidth(lf)
         base.update({
             "object": self.obj.name, "material": self.material.name, "uv_map": r.uv_map,
             "method": r.method,

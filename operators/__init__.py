@@ -11,12 +11,5 @@ from .preview import AFFINE_BAKE_OT_preview
 CLASSES = (AFFINE_BAKE_OT_bake_texture, AFFINE_BAKE_OT_preview,
            AFFINE_BAKE_OT_bake_light_field, AFFINE_BAKE_OT_preview_light_field)
 
-
-def register() -> None:
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
+# register in order, unregister in reverse (Blender's own helper)
+register, unregister = bpy.utils.register_classes_factory(CLASSES)

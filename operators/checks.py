@@ -14,3 +14,20 @@ def why_not_bakeable(obj) -> str | None:
     if not any(slot.material for slot in obj.material_slots):
         return f'Object "{obj.name}" has no material: add one with procedural nodes'
     return None
+
+
+class PollReason:
+    """Mixin for an operator whose poll() is `poll_reason(context)`: None when it can run,
+    else the words Blender shows on the greyed-out button (a subclass adds its own reasons
+    after super().poll_reason's)."""
+
+    @classmethod
+    def poll_reason(cls, context) -> str | None:
+        return why_not_bakeable(context.active_object)
+
+    @classmethod
+    def poll(cls, context) -> bool:
+        reason = cls.poll_reason(context)
+        if reason:
+            cls.poll_message_set(reason)
+        return reason is None
