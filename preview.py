@@ -46,7 +46,7 @@ def inputs_from_stats(stats: dict, image_for) -> tuple[dict, dict]:
     images, constants = {}, {}
     for stem, figures in (stats.get("maps") or {"emit": stats}).items():
         target = figures.get("target") or "emit"
-        key = "emit" if target == "emit" else target.split(":", 1)[-1]
+        key = "emit" if target == "emit" else target.split(":", 1)[-1].split("@", 1)[0]
         if "constant" in figures:
             constants[key] = figures["constant"]
         elif (image := image_for(stem, figures)) is not None:

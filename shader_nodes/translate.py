@@ -413,10 +413,29 @@ def _mesh_data(obj: Any, ob_eval: Any, me: Any, material: Any, uv_map: str | Non
     return mesh.MeshData(
         tri_loops=loops, smooth=smooth, loop_vert=loop_vert, co=co, corner_normal=corner_n,
         uvs=uvs, colors=colors, bake_uv=layer.name, render_uv=render,
+        tangents=_tangents(me, {u.name for u in me.uv_layers}, nl),
         matrix_world=np.array(ob_eval.matrix_world, dtype=np.float64),
         texspace_location=np.array(me.texspace_location, dtype=np.float64),
         texspace_size=np.array(me.texspace_size, dtype=np.float64),
         object_info=_object_info(obj, material), name=obj.name)
+
+
+def _tangents(me: Any, uv_names: set[str], nl: int) -> dict[str, np.ndarray]:
+    """MikkTSpace tangents per corner, {uv map: (L, 4) xyz + bitangent sign}, as Cycles'
+    Normal Map and Blender's tangent-space normal bake use them. Maps Blender cannot
+    compute tangents for (faces with more than 4 corners) are left out."""
+    out = {}
+    for name in sorted(uv_names):
+        try:
+            me.calc_tangents(uvmap=name)
+        except RuntimeError:
+            continue
+        tan = _foreach(me.loops, "tangent", nl, 3)
+        sign = _foreach(me.loops, "bitangent_sign", nl, 1)
+        out[name] = np.concatenate([tan, sign[:, None]], axis=1)
+    if out:
+        me.free_tangents()
+    return out
 
 
 def _color_attributes(me: Any, loop_vert: np.ndarray, nl: int) -> dict[str, np.ndarray]:
