@@ -14,13 +14,15 @@ from typing import Any
 
 from . import ir, registry
 from .errors import BakeInputError, UnsupportedOptionError
+from .nodes.converter import RGB_TO_Y
 
 CONVERT = "affine_bake.Convert"
 TARGET = "affine_bake.Target"
 
-# Cycles' colour -> float conversion: linear_rgb_to_gray with the scene's Y coefficients
-# (Rec.709 / sRGB primaries in Blender's default OCIO config).
-LUMINANCE = (0.2126729, 0.7151522, 0.0721750)
+# Cycles' colour -> float conversion: linear_rgb_to_gray with the film's rgb_to_y, derived
+# from Blender's OCIO config as Cycles does (nodes/converter.py RGB_TO_Y; measured against
+# a bake of pure R, G, B through an implicit conversion)
+LUMINANCE = tuple(float(c) for c in RGB_TO_Y)
 
 _VEC = ("VECTOR", "RGBA")
 _SCALAR = ("VALUE", "INT", "BOOLEAN")
@@ -178,16 +180,26 @@ class Program:
     target: ir.Link
     target_type: str
     material: str = ""
+    _live: Liveness | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def channels(self) -> int:
         return 3 if self.target_type in _VEC else 1
 
+    @property
+    def liveness(self) -> Liveness:
+        """When each value dies (computed once): see `Liveness`."""
+        if self._live is None:
+            self._live = Liveness.of(self.steps, {(self.target.node, self.target.output)})
+        return self._live
+
     def run(self, ar: Any, ctx: Context) -> Any:
         """Evaluate every step in order over `ar`; returns the target's value (a form, or
-        a 3-tuple of forms for colours and vectors)."""
+        a 3-tuple of forms for colours and vectors). Each value is dropped after its last
+        reader, so memory follows the live values, not the graph's size."""
         values: dict[tuple[str, str], Any] = {}
-        for step in self.steps:
+        live = self.liveness
+        for i, step in enumerate(self.steps):
             try:
                 inp = {ident: _fetch(ar, spec, values, ctx.n) for ident, spec in step.inputs}
                 out = step.fn(ar, step.node, inp, ctx)
@@ -201,7 +213,10 @@ class Program:
                              f"of material {self.material!r} in {getattr(ar, 'name', ar)!r}")
                 raise
             for key, value in out.items():
-                values[(step.node.name, key)] = value
+                if (step.node.name, key) in live.stored:
+                    values[(step.node.name, key)] = value
+            for key in live.free[i]:
+                del values[key]
         return resolve(values[(self.target.node, self.target.output)])
 
     def run_channels(self, ar: Any, ctx: Context) -> list[Any]:
@@ -212,9 +227,37 @@ class Program:
         return [value]
 
 
+@dataclass
+class Liveness:
+    """Per step of a step list, the value keys whose last reader it is (`free[i]`, dropped
+    after step i runs), and the keys worth storing at all (`stored`: read by a later step,
+    or kept for the caller). A pass-through node (`chosen`: node -> the one input it
+    passes) reads only that input."""
+
+    free: list[list[tuple[str, str]]]
+    stored: set[tuple[str, str]]
+
+    @staticmethod
+    def of(steps: list[Step], keep: set, chosen: Mapping[str, str] | None = None) -> Liveness:
+        chosen = chosen or {}
+        last: dict[tuple[str, str], int] = {}
+        for i, step in enumerate(steps):
+            only = chosen.get(step.node.name)
+            for ident, spec in step.inputs:
+                if spec[0] == "link" and (only is None or ident == only):
+                    last[spec[1]] = i
+        free: list[list[tuple[str, str]]] = [[] for _ in steps]
+        for key, i in last.items():
+            if key not in keep:
+                free[i].append(key)
+        return Liveness(free, set(last) | set(keep))
+
+
 def _fetch(ar: Any, spec: tuple, values: dict, n: int) -> Any:
     if spec[0] == "const":
         return constant(ar, spec[1], spec[2], n)
+    if spec[0] == "program":  # a compiled upstream subgraph, run by the node itself
+        return spec[1]
     _, key, from_type, to_type = spec
     if key not in values:
         raise BakeInputError(f"node {key[0]!r} has no output {key[1]!r}")
@@ -260,6 +303,9 @@ def _step(graph: ir.Graph, node: ir.Node) -> Step:
 
         raise UnsupportedNodeError(f"material {graph.material!r}: node {node.name!r} has "
                                    f"unsupported type {node.type}")
+    hook = getattr(fn, "compile_hook", None)
+    if hook is not None:  # a node function that needs the graph: hook(graph, node) -> node
+        node = hook(graph, node)  # (e.g. Principled: which inputs Cycles folds to constants)
     specs = []
     for ident, value in node.inputs.items():
         to_type = node.input_types.get(ident, "VALUE")
@@ -269,6 +315,11 @@ def _step(graph: ir.Graph, node: ir.Node) -> Step:
             specs.append((ident, ("link", (value.node, value.output), from_type, to_type)))
         else:
             specs.append((ident, ("const", value, to_type)))
+    for ident in getattr(fn, "subprograms", ()):  # e.g. Bump: its Height at offset points
+        link = node.link(ident)
+        if link is not None:
+            sub = compile_graph(ir.Graph(graph.nodes, link, graph.material))
+            specs.append((f"{ident}@program", ("program", sub)))
     return Step(node, fn, specs)
 
 
@@ -461,6 +512,7 @@ class Plan:
     folds: list[tuple[int, tuple[str, str], str, int]]  # (key index, key, kind, column)
     passes: list[tuple[int, str, int, int]]  # (rule index, node, choice, column or -1)
     width: int  # packed values per region
+    live: Liveness | None = field(default=None, repr=False)
 
 
 class Simplifier:
@@ -543,13 +595,23 @@ class Simplifier:
                 if spec[0] == "link" and spec[1] not in folded:
                     stack.append(spec[1][0])
         steps = [s for s in self.program.steps if s.node.name in need]
-        return Plan(steps, folds, passes, col)
+        return Plan(steps, folds, passes, col, Liveness.of(steps, {self.target_key}, chosen))
 
     # ----------------------------------------------------------------- running
-    def run(self, ar: Any, ctx: Context, plan: Plan | None, vals: Any = None):
+    def run(self, ar: Any, ctx: Context, plan: Plan | None, vals: Any = None,
+            inputs: tuple | None = None, trace: bool = True):
         """Evaluate ``plan`` (None: the whole program) over a batch whose rows carry the
-        packed values ``vals`` (P, V); returns (target value, trace) for ``record``."""
+        packed values ``vals`` (P, V); returns (target value, trace) for ``record``.
+
+        Each value is dropped after its last reader. ``trace=False``: nothing is kept for
+        ``record`` (trace None). With ``inputs`` (the batch's (u, v) forms) a traced value
+        is kept only as its summary (bounds per component and input dependence, what
+        ``record`` reads), so memory stays flat in the graph's size; without, traced
+        values are kept whole."""
         values: dict[tuple[str, str], Any] = {}
+        live = self.program.liveness if plan is None else plan.live
+        traced = set(self.key_index) if trace else set()
+        summarise = trace and inputs is not None
         rule_inputs: dict[int, dict] = {}
         n = ctx.n
         steps = self.program.steps if plan is None else plan.steps
@@ -564,7 +626,7 @@ class Simplifier:
                 values[key] = _fold_value(ar, kind, vals[:, col:col + 2 * _NCOMP[kind]], n)
         rule_of = {name: i for i, (name, _) in enumerate(self.rules)}
         prog = self.program
-        for step in steps:
+        for i, step in enumerate(steps):
             name = step.node.name
             try:
                 if name in passes:
@@ -577,8 +639,10 @@ class Simplifier:
                     out = {rule.out: out_val}
                 else:
                     inp = {ident: _fetch(ar, spec, values, n) for ident, spec in step.inputs}
-                    if name in rule_of:
-                        rule_inputs[rule_of[name]] = inp
+                    if trace and name in rule_of:
+                        r = rule_of[name]
+                        rule_inputs[r] = (_RuleSummary.of(ar, self.rules[r][1], inp, n)
+                                          if summarise else inp)
                     out = step.fn(ar, step.node, inp, ctx)
             except UnsupportedOptionError as exc:
                 raise UnsupportedOptionError(
@@ -589,9 +653,14 @@ class Simplifier:
                              f"material {prog.material!r} in {getattr(ar, 'name', ar)!r}")
                 raise
             for key, value in out.items():
-                values.setdefault((name, key), value)
+                if (name, key) in live.stored or (name, key) in traced:
+                    values.setdefault((name, key), value)
+            for key in live.free[i]:
+                value = values.pop(key)
+                if key in traced:
+                    values[key] = _summary(ar, value, inputs, n) if summarise else value
         target = resolve(values[self.target_key])
-        return target, (values, rule_inputs)
+        return target, ((values, rule_inputs) if trace else None)
 
     # ----------------------------------------------------------------- recording
     def record(self, ar: Any, trace, region: Any, n_regions: int, acc: dict | None,
@@ -616,35 +685,36 @@ class Simplifier:
         for i, key in enumerate(self.keys):
             if key not in values:
                 continue
-            parts = _components(values[key])
-            if parts is None:
+            summ = values[key]
+            if not isinstance(summ, _Summary):
+                summ = _summary(ar, summ, inputs, m)
+            if summ is None:
                 continue
-            kind, comps = parts
             if self.kinds[i] is None:
-                self.kinds[i] = kind
-            elif self.kinds[i] != kind:
+                self.kinds[i] = summ.kind
+            elif self.kinds[i] != summ.kind:
                 self.kinds[i] = "mixed"
             if self.kinds[i] == "mixed":
                 continue
-            for c, x in enumerate(comps):
-                lo, hi = ar.bounds(x)
-                _join(np.minimum, acc["lo"][:, i, c], region, np.broadcast_to(lo, (m,)), uniq)
-                _join(np.maximum, acc["hi"][:, i, c], region, np.broadcast_to(hi, (m,)), uniq)
-                dep = _depends(x, inputs, lo, hi, m)
+            for c, (lo, hi, dep) in enumerate(summ.parts):
+                _join(np.minimum, acc["lo"][:, i, c], region, lo, uniq)
+                _join(np.maximum, acc["hi"][:, i, c], region, hi, uniq)
                 if dep is not None:
                     _join(np.maximum, acc["dep"][:, i], region, dep, uniq)
             _join(np.add, acc["seen"][:, i], region, 1, uniq)
         for r, inp in rule_inputs.items():
             rule = self.rules[r][1]
+            if not isinstance(inp, _RuleSummary):
+                inp = _RuleSummary.of(ar, rule, inp, m)
             _join(np.add, acc["rseen"][:, r], region, 1, uniq)
             for ident in rule.watch:
-                lo, hi = _scalar_bounds(ar, inp[ident], m)
+                lo, hi = inp.bounds[ident]
                 lo_acc = acc["rlo"].setdefault((r, ident), np.full(n_regions, np.inf))
                 hi_acc = acc["rhi"].setdefault((r, ident), np.full(n_regions, -np.inf))
                 _join(np.minimum, lo_acc, region, lo, uniq)
                 _join(np.maximum, hi_acc, region, hi, uniq)
             for other in {o for o in rule.others if o is not None}:
-                mag = _magnitude(ar, inp[other], m)
+                mag = inp.mags[other]
                 acc_m = acc["mag"].setdefault((r, other), np.zeros(n_regions))
                 _join(np.maximum, acc_m, region, mag, uniq)
         return acc
@@ -795,6 +865,44 @@ def _components(value: Any):
     if value is None or isinstance(value, (Unsupported, str)):
         return None
     return "scalar", [value]
+
+
+@dataclass
+class _Summary:
+    """What ``record`` reads of a traced value: its kind and, per component, (lo, hi,
+    input dependence or None), each (m,)."""
+
+    kind: str
+    parts: list
+
+
+def _summary(ar: Any, value: Any, inputs: tuple | None, m: int) -> _Summary | None:
+    import numpy as np
+
+    found = _components(value)
+    if found is None:
+        return None
+    parts = []
+    for x in found[1]:
+        lo, hi = ar.bounds(x)
+        dep = _depends(x, inputs or (), lo, hi, m)
+        parts.append((np.broadcast_to(lo, (m,)), np.broadcast_to(hi, (m,)), dep))
+    return _Summary(found[0], parts)
+
+
+@dataclass
+class _RuleSummary:
+    """What ``record`` reads of a prune rule's inputs: bounds of the watched inputs and
+    magnitudes of the others, each (m,)."""
+
+    bounds: dict
+    mags: dict
+
+    @staticmethod
+    def of(ar: Any, rule: PruneRule, inp: dict, m: int) -> _RuleSummary:
+        return _RuleSummary({i: _scalar_bounds(ar, inp[i], m) for i in rule.watch},
+                            {o: _magnitude(ar, inp[o], m) for o in rule.others
+                             if o is not None})
 
 
 def _fold_value(ar: Any, kind: str, cols: Any, n: int) -> Any:

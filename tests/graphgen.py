@@ -25,20 +25,13 @@ from hypothesis import strategies as st
 
 # node types never generated as value nodes (targets, outputs, IR-internal)
 EXCLUDED = {"ShaderNodeOutputMaterial", "affine_bake.Convert", "affine_bake.Target"}
-# inputs a node needs constant over the batch (Noise and Wave: the octave structure;
-# a varying one is refused, too late: test_varying_octave_input_refused_at_construction)
-# Voronoi's Lacunarity and Brick's Row Height stay non-zero constants: 0 gives wrong points,
-# known bugs (test_stability_singular.test_voronoi_zero_lacunarity_matches_cycles,
-# test_stability_discontinuities.test_brick_zero_row_height_matches_cycles)
+# inputs a node needs constant over the batch (Noise and Wave: the octave structure; a
+# varying one is refused at construction: test_varying_octave_input_refused_at_construction)
 CONST_ONLY = {"ShaderNodeTexNoise": {"Detail", "Roughness", "Lacunarity", "Offset", "Gain"},
-              "ShaderNodeTexWave": {"Detail", "Detail Roughness"},
-              "ShaderNodeTexVoronoi": {"Lacunarity"},
-              "ShaderNodeTexBrick": {"Row Height", "Mortar Smooth"}}
-# (Brick Mortar Smooth < 0 with a negative Brick Width: unsound Color bounds, known bug
-# test_stability_discontinuities.test_brick_negative_width_and_smooth_bounds)
-CONST_CHOICES: dict[str, list[float]] = {"Lacunarity": [2.0, 0.5, 3.0, 1.5],
-                                         "Row Height": [0.25, 0.5, 0.1],
-                                         "Mortar Smooth": [0.0, 0.1, 0.5, 1.0]}
+              "ShaderNodeTexWave": {"Detail", "Detail Roughness"}}
+CONST_CHOICES: dict[str, list[float]] = {"Lacunarity": [2.0, 0.5, 3.0, 1.5, 0.0],
+                                         "Row Height": [0.25, 0.5, 0.1, 0.0],
+                                         "Mortar Smooth": [0.0, 0.1, 0.5, 1.0, -1.0]}
 # outputs documented as unsupported (they raise when read)
 BAD_OUTPUTS = {
     "ShaderNodeTexCoord": {"Camera", "Window", "Reflection"},
@@ -339,18 +332,9 @@ def _finish(ch: Chooser, nt, finish: str, colour, pool, surface) -> None:
         nt.links.new(_emission(nt, ch.pick(pool)), add.inputs[1])
         nt.links.new(add.outputs[0], surface)
     else:  # principled: emission colour and strength, the rest ignored by an EMIT bake
-        # |colour| + 0.01: an emission whose components are all <= 1e-5 bakes 0 in Cycles, a
-        # known bug (test_random_graphs.test_principled_negative_emission_matches_cycles)
-        ab = nt.nodes.new("ShaderNodeVectorMath")
-        ab.operation = "ABSOLUTE"
-        nt.links.new(colour, ab.inputs[0])
-        add = nt.nodes.new("ShaderNodeVectorMath")
-        add.operation = "ADD"
-        nt.links.new(ab.outputs[0], add.inputs[0])
-        add.inputs[1].default_value = (0.01, 0.01, 0.01)
         p = nt.nodes.new("ShaderNodeBsdfPrincipled")
-        nt.links.new(add.outputs[0], p.inputs["Emission Color"])
-        p.inputs["Emission Strength"].default_value = ch.pick([1.0, 2.0])
+        nt.links.new(colour, p.inputs["Emission Color"])
+        p.inputs["Emission Strength"].default_value = ch.pick([1.0, 2.0, -1.0, 1e-6])
         nt.links.new(p.outputs[0], surface)
 
 

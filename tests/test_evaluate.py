@@ -41,8 +41,10 @@ def test_colour_to_float_uses_cycles_luminance():
     ar = arithmetic("point")
     one = ar.const(1.0, 1)
     lum = evaluate.convert(ar, (one, one * 0.0, one * 0.0), "RGBA", "VALUE", 1)
-    assert np.allclose(lum, 0.2126729)
-    assert evaluate.convert_constant([0.0, 1.0, 0.0, 1.0], "RGBA", "VALUE") == 0.7151522
+    # Cycles' bake of pure red / green through an implicit conversion (float32 output)
+    assert np.allclose(lum, 0.21263912320137024, rtol=2e-7, atol=0)
+    g = evaluate.convert_constant([0.0, 1.0, 0.0, 1.0], "RGBA", "VALUE")
+    assert g == pytest.approx(0.7151691317558289, rel=2e-7)
     assert evaluate.convert_constant(0.5, "VALUE", "RGBA") == [0.5, 0.5, 0.5, 1.0]
     assert evaluate.convert_constant([1.0, 2.0, 3.0], "VECTOR", "VALUE") == 2.0
 

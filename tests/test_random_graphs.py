@@ -18,7 +18,7 @@ hypothesis = pytest.importorskip("hypothesis")
 
 import graphgen  # noqa: E402
 import stability_util as su  # noqa: E402
-from hypothesis import HealthCheck, given, note, reject, settings  # noqa: E402
+from hypothesis import HealthCheck, given, note, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from affine_bake import oracle  # noqa: E402
@@ -41,9 +41,7 @@ def plane():
     oracle.reset_scene()
 
 
-# RGB to BW's blue weight is off Cycles' by 6.5e-6 relative (known bug, xfail below): not
-# drawn where bounds are checked against Cycles
-CYCLES_EXCLUDE = frozenset({"ShaderNodeRGBToBW"})
+CYCLES_EXCLUDE: frozenset = frozenset()  # node types not drawn where Cycles is the judge
 
 
 def _material(obj, draw, exclude: frozenset = frozenset()):
@@ -60,29 +58,15 @@ def _material(obj, draw, exclude: frozenset = frozenset()):
     return mat, log
 
 
-PERLIN_NODES = ("ShaderNodeTexNoise", "ShaderNodeTexWave")
-
-
-def _known_perlin_nan(s, m: str, lo, hi, ia_nan: bool) -> bool:
-    """The known issue test_stability_singular.test_noise_of_unbounded_coordinates: NaN
-    aa/raa bounds (IA fine) in a graph with a Perlin-noise node. Remove when fixed."""
-    return (m in ("aa", "raa") and not ia_nan
-            and any(nd.type in PERLIN_NODES for nd in s.graph.nodes.values()))
-
-
 def check_sound(s, blo=BLO, bhi=BHI, k=5) -> dict:
     """Dense samples inside every method's bounds; bounds NaN-free; a NaN point (Cycles
     never bakes NaN) only where the bound admits a non-finite value; returns statistics."""
     vals = su.sample(s, su.dense_points(blo, bhi, k))
     stats = {"point_nan": int(np.isnan(vals).sum()), "unbounded": {}}
     ia_lo, ia_hi = s.bounds(blo, bhi, "ia")
-    ia_nan = bool(np.isnan(ia_lo).any() or np.isnan(ia_hi).any())
     for m in su.METHODS:
         lo, hi = (ia_lo, ia_hi) if m == "ia" else s.bounds(blo, bhi, m)
         if np.isnan(lo).any() or np.isnan(hi).any():
-            if _known_perlin_nan(s, m, lo, hi, ia_nan):
-                note(f"known issue: NaN {m} bounds from Perlin noise of unbounded input")
-                reject()
             raise AssertionError(f"{m}: NaN bound")
         assert (lo <= hi).all(), f"{m}: lo > hi"
         nan_pts = np.isnan(vals) & np.isfinite(lo[:, None]) & np.isfinite(hi[:, None])
@@ -139,7 +123,7 @@ def test_random_graphs_against_cycles(plane, data):
         s = su.sampler(plane)
     except UnsupportedOptionError:
         return
-    check_sound(s, GRID[0], GRID[1], k=3)  # and skips the known Perlin NaN issue
+    check_sound(s, GRID[0], GRID[1], k=3)
     for m in ("aa", "ia"):
         bad, _ = su.cycles_violations(plane, m, regions=8, per_region=2)
         assert bad == 0, f"{bad} Cycles samples outside the {m} bounds"
@@ -155,23 +139,30 @@ def _wave_with_varying_detail(nt):
     return t.outputs["Fac"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "api.Sampler probes one point at construction, so an option that is refused only when "
-    "it varies (Noise/Wave Detail, Roughness, Lacunarity linked to a varying value: "
-    "nodes/noise.py _scalar) passes construction and raises UnsupportedOptionError from "
-    "the first bounds() call, i.e. mid-bake (found by test_random_graphs). Expected: "
-    "raise at construction (e.g. probe bounds over the UV extent in IA, or check links)"))
+def _noise_with_constant_detail(nt):
+    """Detail linked to a constant subgraph (Value × 2): accepted."""
+    t = nt.nodes.new("ShaderNodeTexNoise")
+    val = nt.nodes.new("ShaderNodeValue")
+    val.outputs[0].default_value = 1.5
+    nt.links.new(su.math(nt, "MULTIPLY", val.outputs[0], 2.0), t.inputs["Detail"])
+    nt.links.new(su.uv_vector(nt), t.inputs["Vector"])
+    return t.outputs["Fac"]
+
+
 def test_varying_octave_input_refused_at_construction(plane):
+    """A range-dependent refusal (api._range_checked: a linked Detail, Roughness, ...)
+    comes from the Sampler's construction, naming material, node and socket; a linked but
+    constant Detail is accepted and bounds hold the points."""
     for _m in list(plane.data.materials):
         plane.data.materials.clear()
-    su.emit_material(plane, _wave_with_varying_detail)
-    try:
-        s = su.sampler(plane)
-    except UnsupportedOptionError as exc:
-        assert "Detail" in str(exc)
-        return
-    s.bounds(np.array([[0.0, 0.0]]), np.array([[1.0, 1.0]]), "aa")  # raises today
-    raise AssertionError("no UnsupportedOptionError: a varying Detail is now supported?")
+    mat = su.emit_material(plane, _wave_with_varying_detail)
+    with pytest.raises(UnsupportedOptionError) as exc:
+        su.sampler(plane)
+    assert "Detail" in str(exc.value) and mat.name in str(exc.value)
+    assert "Wave Texture" in str(exc.value)
+    plane.data.materials.clear()
+    su.emit_material(plane, _noise_with_constant_detail)
+    check_sound(su.sampler(plane), GRID[0], GRID[1], k=3)
 
 
 def _principled_emission(colour):
@@ -183,49 +174,88 @@ def _principled_emission(colour):
     return build
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "shader_nodes/nodes/shader.py principled: Cycles adds a Principled BSDF's emission only "
-    "where its largest component exceeds CLOSURE_WEIGHT_CUTOFF (measured: colour (-1,-1,-1) "
-    "× strength 1 or 2 bakes 0, (0.5,-1,1.7) × 2 bakes (1,-2,3.4)); Affine Bake passes "
-    "Emission Color × Strength through, so an all-negative (or < 1e-5) emission gives -1 / "
-    "-2 where Cycles gives 0, and the bounds exclude Cycles (found by test_random_graphs)"))
-def test_principled_negative_emission_matches_cycles(plane):
+def _varying_colour(nt):
+    u, _ = su.uv_components(nt)
+    rgb = nt.nodes.new("ShaderNodeCombineColor")
+    nt.links.new(su.math(nt, "ADD", u, -2.0), rgb.inputs[0])
+    rgb.inputs[1].default_value = rgb.inputs[2].default_value = -1.0
+    return rgb.outputs[0]
+
+
+def _varying_strength(nt):
+    u, _ = su.uv_components(nt)
+    return su.math(nt, "SUBTRACT", u, 0.5)
+
+
+@pytest.mark.parametrize("colour, strength, emits", [
+    (_principled_emission((-1.0, -0.5, -1.0)), 2.0, False),  # constant colour <= cutoff
+    (_principled_emission((0.5, -1.0, 1.7)), 2.0, True),  # largest component > cutoff
+    (_principled_emission((1.0, 1.0, 1.0)), -1.0, False),  # constant strength <= cutoff
+    (_principled_emission((4e-6, 4e-6, 4e-6)), 4.0, False),  # each tested, not the product
+    (_varying_colour, 1.0, True),  # linked: emitted even where negative
+    (_principled_emission((-1.0, -1.0, -1.0)), _varying_strength, False),
+    (_principled_emission((1.0, 0.5, 0.2)), _varying_strength, True),
+])
+def test_principled_emission_cutoff_matches_cycles(plane, colour, strength, emits):
+    """Cycles compiles a Principled BSDF's emission only if Emission Color and Emission
+    Strength are each linked or a constant (after its constant folding) above
+    CLOSURE_WEIGHT_CUTOFF (has_surface_emission). Points match Cycles' bake; every
+    method's bounds hold Cycles' samples."""
     import cycles_check
 
     for _m in list(plane.data.materials):
         plane.data.materials.clear()
-    mat = bpy.data.materials.new("NegativePrincipled")
+    mat = bpy.data.materials.new("PrincipledCutoff")
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
     p = nt.nodes.new("ShaderNodeBsdfPrincipled")
-    nt.links.new(_principled_emission((-1.0, -0.5, -1.0))(nt), p.inputs["Emission Color"])
-    p.inputs["Emission Strength"].default_value = 2.0
+    nt.links.new(colour(nt), p.inputs["Emission Color"])
+    if callable(strength):
+        nt.links.new(strength(nt), p.inputs["Emission Strength"])
+    else:
+        p.inputs["Emission Strength"].default_value = strength
     nt.links.new(p.outputs[0], out.inputs["Surface"])
     plane.data.materials.append(mat)
     ours, cycles, covered = cycles_check.point_errors(plane, resolution=4)
     assert np.abs(ours - cycles)[covered].max() < 1e-5
-
-
-@pytest.mark.xfail(strict=True, reason=(
-    "shader_nodes/nodes/converter.py RGB_TO_Y (RGB to BW) = inverse(XYZ_TO_RGB)[1] = "
-    "(0.212639, 0.71516868, 0.07219229) but Cycles bakes (0.212639123, 0.715169132, "
-    "0.0721927583) for pure R, G, B: the blue weight is 6.5e-6 relative low, more than the "
-    "2^-21 outward rounding, so the bound of a constant blue (e.g. Geometry Normal (0,0,1) "
-    "→ RGB to BW) excludes every Cycles sample (found by test_random_graphs)"))
-def test_rgb_to_bw_weights_match_cycles(plane):
-    for _m in list(plane.data.materials):
-        plane.data.materials.clear()
-
-    def build(nt):
-        bw = nt.nodes.new("ShaderNodeRGBToBW")
-        nt.links.new(_principled_emission((0.0, 0.0, 1.0))(nt), bw.inputs[0])
-        return bw.outputs[0]
-
-    su.emit_material(plane, build)
+    assert bool(np.abs(cycles[covered]).max() > 0) == emits
     for m in su.METHODS:
-        bad, _ = su.cycles_violations(plane, m, regions=2, per_region=1)
+        bad, _ = su.cycles_violations(plane, m, regions=4, per_region=2)
         assert bad == 0, m
+
+
+def _pure_colour_to_float(i: int, node_type: str):
+    def build(nt):
+        rgb = nt.nodes.new("ShaderNodeRGB")
+        rgb.outputs[0].default_value = [float(i == k) for k in range(3)] + [1.0]
+        if node_type == "ShaderNodeRGBToBW":
+            to_float = nt.nodes.new(node_type)
+        else:  # an implicit colour -> float conversion into a Math input
+            to_float = nt.nodes.new("ShaderNodeMath")
+            to_float.operation = "ADD"
+            to_float.inputs[1].default_value = 0.0
+        nt.links.new(rgb.outputs[0], to_float.inputs[0])
+        return to_float.outputs[0]
+    return build
+
+
+@pytest.mark.parametrize("node_type", ["ShaderNodeRGBToBW", "ShaderNodeMath"])
+def test_rgb_to_bw_weights_match_cycles(plane, node_type):
+    """Cycles' rgb_to_y (derived from the OCIO config, nodes/converter.py): pure R, G and B
+    through RGB to BW and through an implicit conversion bake to our weights within
+    2 float32 ulp, and every method's bound of the constant holds Cycles' sample."""
+    import cycles_check
+
+    for i in range(3):
+        for _m in list(plane.data.materials):
+            plane.data.materials.clear()
+        su.emit_material(plane, _pure_colour_to_float(i, node_type))
+        ours, cycles, covered = cycles_check.point_errors(plane, resolution=2)
+        assert np.abs(ours - cycles)[covered].max() <= 2.5e-7 * abs(cycles[covered]).max()
+        for m in su.METHODS:
+            bad, _ = su.cycles_violations(plane, m, regions=2, per_region=1)
+            assert bad == 0, (i, m)
 
 
 def test_generator_covers_the_registry():

@@ -125,13 +125,14 @@ def test_memory_linear_not_explosive():
     assert uncapped > capped, peaks
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "shader_nodes/evaluate.py Program.run keeps every node's output in `values` until the "
-    "run ends, so AA memory is O(nodes × symbol_cap × chunk): 90 → 410 MiB traced from 20 "
-    "to 80 reuse steps at 4096 boxes (chain of 100 Math nodes: 248 MiB). Freeing each "
-    "output after its last reader (liveness in compile_graph) would keep it flat"))
 def test_memory_flat_in_graph_size():
+    """Each value is dropped after its last reader (evaluate.Liveness), so AA memory does
+    not grow with the graph: measured 3 -> 5 MiB traced from 10 to 40 reuse steps at 1056
+    pairs (was 90 -> 410 MiB from 20 to 80 steps before liveness). With a tape recorded,
+    each traced value is kept only as its bounds: O(nodes × boxes), without the symbols."""
     small, big = _reuse(10), _reuse(40)
     _, _, p_small = su.peak_memory(small.bounds, *BOXES, "aa")
     _, _, p_big = su.peak_memory(big.bounds, *BOXES, "aa")
     assert p_big < 2.0 * p_small, (p_small, p_big)
+    taped = [su.peak_memory(s.bounds, *BOXES, "aa", return_tape=True)[2] for s in (small, big)]
+    assert taped[1] < 4.0 * taped[0], taped  # at most linear in nodes (measured 4 -> 11 MiB)

@@ -19,6 +19,16 @@ from ..registry import node
 MAX_ROWS = 4  # cells enumerated per region for the tint, per axis
 MAX_BRICKS = 4
 _PAD_REL = 1e-6  # widen coordinate bounds so Cycles' float32 floors stay inside
+# Cycles' floor_to_int of an infinite or NaN quotient (a zero Row Height or Brick Width):
+# x86's float -> int conversion gives INT_MIN, and the width × INT_MIN it subtracts is 0
+INT_MIN = -2147483648.0
+
+
+def _floor_range(a_lo, a_hi, d):
+    """(floor(min q), floor(max q)) of q = a / d over a in [a_lo, a_hi], for d of either
+    sign (a negative Row Height or Brick Width reverses the order)."""
+    q0, q1 = a_lo / d, a_hi / d
+    return np.floor(np.minimum(q0, q1)), np.floor(np.maximum(q0, q1))
 
 
 def brick_noise(n: np.ndarray) -> np.ndarray:
@@ -62,7 +72,9 @@ def _tint_noise_range(ar, px, py, width, height, layout):
         x_lo = x_hi = ar.bounds(px)[0]
         y_lo = y_hi = ar.bounds(py)[0]
     with np.errstate(all="ignore"):
-        r0, r1 = np.floor(y_lo / h), np.floor(y_hi / h)
+        r0, r1 = _floor_range(y_lo, y_hi, h)
+        zero_h = (h == 0) & (h_hi == 0)  # Cycles: every row is INT_MIN
+        r0, r1 = np.where(zero_h, INT_MIN, r0), np.where(zero_h, INT_MIN, r1)
         lo = np.full(r0.shape, np.inf)
         hi = np.full(r0.shape, -np.inf)
         too_wide = ~np.isfinite(r0) | ~np.isfinite(r1) | (r1 - r0 >= MAX_ROWS)
@@ -71,7 +83,7 @@ def _tint_noise_range(ar, px, py, width, height, layout):
             row = r0 + dr
             row_ok = (row <= r1) & ~too_wide
             bw, off = _row_layout(np.where(row_ok, row, 0.0), w, *layout)
-            b0, b1 = np.floor((x_lo + off) / bw), np.floor((x_hi + off) / bw)
+            b0, b1 = _floor_range(x_lo + off, x_hi + off, bw)
             too_wide |= row_ok & (~np.isfinite(b0) | ~np.isfinite(b1) | (b1 - b0 >= MAX_BRICKS))
             for db in range(MAX_BRICKS):
                 ok = row_ok & (b0 + db <= b1) & ~too_wide
@@ -115,11 +127,14 @@ def brick_texture(ar, node, inp: dict[str, Any], ctx) -> dict[str, Any]:
     scale = inp["Scale"]
     px, py = inp["Vector"][0] * scale, inp["Vector"][1] * scale
     width, height = inp["Brick Width"], inp["Row Height"]
-    row = ar.floor(py / height)
+    # Cycles: row = int(floor(py / height)), y = py - height · row; with height = 0 the row
+    # is INT_MIN (its parity sets the layout) and y stays py; likewise x with bw = 0
+    h_ok = ar.ne(height, 0.0)
+    n = _batch(ar, py)
+    row = ar.select(h_ok, ar.floor(ar.safe_divide(py, height)), ar.const(INT_MIN, n))
     bw, offset = _row_form(ar, row, width, *layout_f)
-    # Cycles: x - bw · int(floor(x / bw)); with bw = 0 the product is 0 and x stays x
     x = ar.select(ar.ne(bw, 0.0), bw * ar.fract(ar.safe_divide(px + offset, bw)), px + offset)
-    y = height * ar.fract(py / height)
+    y = ar.select(h_ok, height * ar.fract(ar.safe_divide(py, height)), py)
     min_dist = ar.min(ar.min(x, y), ar.min(bw - x, height - y))
     f = _mortar(ar, min_dist, inp["Mortar Size"], inp["Mortar Smooth"])
     n_lo, n_hi = _tint_noise_range(ar, px, py, width, height, layout_f)

@@ -5,7 +5,8 @@ clamp.h, sepcomb_*.h, convert.h, wavelength.h, blackbody.h, scene/shader_nodes.c
 Colour-space constants follow Cycles with Blender's default OCIO config: scene linear
 is Linear Rec.709 and XYZ comes from the aces_interchange role, so ``xyz_to_rgb`` is the
 config's XYZ(D65) -> Rec.709 matrix (confirmed against a Wavelength bake to 5e-7),
-``rgb_to_y`` its inverse's Y row, and Cycles treats the scene space as Rec.709, so the
+``rgb_to_y`` derived as Cycles derives it (`_cycles_rgb_to_y`), and Cycles treats the
+scene space as Rec.709, so the
 blackbody fit is used as is (confirmed against a Blackbody bake).
 """
 
@@ -91,8 +92,47 @@ XYZ_TO_RGB = np.array([[3.2409699, -1.5373832, -0.4986108],
                        [0.0556301, -0.2039770, 1.0569715]])
 """Blender's config: CIE XYZ (D65) -> Linear Rec.709 (Cycles' film xyz_to_r/g/b)."""
 
-RGB_TO_Y = np.linalg.inv(XYZ_TO_RGB)[1]
-"""Cycles' film rgb_to_y: luminance weights of scene-linear RGB."""
+
+
+def _xy_to_xyz(xy: tuple[float, float]) -> np.ndarray:
+    return np.array([xy[0] / xy[1], 1.0, (1.0 - xy[0] - xy[1]) / xy[1]])
+
+
+def _ocio_aces_ap0_to_xyz_d65() -> np.ndarray:
+    """OCIO's builtin UTILITY - ACES-AP0_to_CIE-XYZ-D65_BFD in double: the AP0 primaries'
+    RGB -> XYZ matrix, Bradford-adapted from the ACES white to D65."""
+    white, d65 = (0.32168, 0.33767), (0.3127, 0.3290)
+    prim = np.stack([_xy_to_xyz(p) for p in ((0.7347, 0.2653), (0.0, 1.0), (0.0001, -0.077))],
+                    axis=1)
+    to_xyz = prim * np.linalg.solve(prim, _xy_to_xyz(white))
+    bradford = np.array([[0.8951, 0.2664, -0.1614], [-0.7502, 1.7135, 0.0367],
+                         [0.0389, -0.0685, 1.0296]])
+    scale = (bradford @ _xy_to_xyz(d65)) / (bradford @ _xy_to_xyz(white))
+    return np.linalg.inv(bradford) @ np.diag(scale) @ bradford @ to_xyz
+
+
+CYCLES_AP0_TO_XYZ_D65 = np.array([[0.938280, -0.004451, 0.016628],
+                                  [0.337369, 0.729522, -0.066890],
+                                  [0.001174, -0.003711, 1.091595]])
+"""Cycles' 6-digit copy of that builtin (scene/shader.cpp init_xyz_transforms)."""
+
+
+def _cycles_rgb_to_y() -> np.ndarray:
+    """Cycles' film rgb_to_y (scene/shader.cpp init_xyz_transforms): xyz_to_rgb =
+    aces_to_rgb (the config's ACES2065-1 -> scene linear, float32 as OCIO applies it) ×
+    inverse(its 6-digit AP0 -> XYZ), and rgb_to_y the Y row of inverse(xyz_to_rgb).
+
+    The 6-digit copy does not quite invert OCIO's matrix, so these weights are not the
+    config's inverse(XYZ_TO_RGB)[1] (blue is 6.5e-6 relative higher; they sum to
+    1 + 1e-6). Matches Cycles' bake of pure R, G, B to within 2 float32 ulp."""
+    aces_to_rgb = (XYZ_TO_RGB @ _ocio_aces_ap0_to_xyz_d65()).astype(np.float32)
+    xyz_to_rgb = aces_to_rgb.astype(np.float64) @ np.linalg.inv(CYCLES_AP0_TO_XYZ_D65)
+    return np.linalg.inv(xyz_to_rgb)[1].astype(np.float32).astype(np.float64)
+
+
+RGB_TO_Y = _cycles_rgb_to_y()
+"""Cycles' film rgb_to_y: luminance weights of scene-linear RGB (RGB to BW and every
+colour -> float conversion)."""
 
 WAVELENGTH_SCALE = 1.0 / 2.52
 """Cycles' empirical wavelength scale (keeps every component <= 1)."""

@@ -48,14 +48,23 @@ def _noise(ar: Any, p: list[Any]) -> Any:
 
 def _scalar(ar: Any, x: Any, name: str) -> float:
     """A parameter that sets the octave structure must be one number for the batch; it is
-    used as the float32 the kernel reads."""
+    used as the float32 the kernel reads. The same range on every row, no wider than
+    CONSTANT_HALO (relative), counts as its midpoint: range arithmetic keeps a rounding
+    halo of 2^-21 per operation around a constant subgraph's value (e.g. Value × 2),
+    which point arithmetic and Cycles' constant folding give exactly."""
     if isinstance(x, (int, float, np.floating)):
         return float(F32(x))
     lo, hi = ar.bounds(x)
-    lo, hi = np.asarray(lo), np.asarray(hi)
-    if lo.size and np.all(lo == lo.flat[0]) and np.all(hi == lo.flat[0]):
-        return float(F32(lo.flat[0]))
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    if lo.size and np.all(lo == lo.flat[0]) and np.all(hi == hi.flat[0]):
+        a, b = float(lo.flat[0]), float(hi.flat[0])
+        mid = 0.5 * (a + b)
+        if np.isfinite(mid) and b - a <= CONSTANT_HALO * max(1.0, abs(mid)):
+            return float(F32(mid))
     raise UnsupportedOptionError(f"a varying (linked) {name} input is not supported")
+
+
+CONSTANT_HALO = 2.0**-18  # the halo of a chain of about 8 operations
 
 
 def random_offset(seed: float, dims: int) -> list[float]:
@@ -253,6 +262,11 @@ def tex_noise(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]:
         shifted = _vround(ar, [c + o for c, o in zip(p, off, strict=True)])
         color.append(noise_select(ar, shifted, *args))
     return {"Fac": value, "Color": tuple(color)}
+
+
+# Inputs whose range can make the node refuse (`_scalar`): a Sampler with one of them
+# linked probes the whole domain in IA at construction, so the refusal is not mid-bake
+tex_noise.range_checked_inputs = ("Detail", "Roughness", "Lacunarity", "Offset", "Gain")
 
 
 # --------------------------------------------------------------------------- white noise

@@ -1,18 +1,22 @@
 """Shader nodes as an EMIT bake sees them: a closure is only its emission colour.
 
 Emission gives Color × Strength; Add Shader sums; Mix Shader mixes by a clamped Fac;
-BSDFs emit nothing except Principled's Emission Color × Emission Strength. BSDF nodes are
+BSDFs emit nothing except Principled's Emission Color × Emission Strength, which Cycles
+compiles only when each of the two is linked or, as a constant, above CLOSURE_WEIGHT_CUTOFF
+(PrincipledBsdfNode::has_surface_emission, after Cycles' constant folding). BSDF nodes are
 still evaluated as containers, so "Principled BSDF:Base Color" style socket targets work.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
+from .. import ir
 from ..errors import UnsupportedOptionError
-from ..evaluate import Closure
+from ..evaluate import CONVERT, Closure
 from ..registry import node
 
 NO_EMISSION_SHADERS = (
@@ -77,11 +81,68 @@ def _layer_present(ar: Any, weight: Any) -> bool:
     return bool(np.any(ar.bounds(weight)[1] > WEIGHT_CUTOFF))
 
 
+# Node types Cycles constant-folds when all their inputs are constant (the constant_fold of
+# scene/shader_nodes.cpp), so a subgraph of only these, fed by constants, reaches a
+# Principled BSDF as an unlinked constant
+CYCLES_FOLDED = frozenset({
+    "ShaderNodeValue", "ShaderNodeRGB", "ShaderNodeMath", "ShaderNodeVectorMath",
+    "ShaderNodeMix", "ShaderNodeMixRGB", "ShaderNodeCombineColor", "ShaderNodeCombineXYZ",
+    "ShaderNodeSeparateColor", "ShaderNodeSeparateXYZ", "ShaderNodeMapRange",
+    "ShaderNodeClamp", "ShaderNodeRGBToBW", "ShaderNodeInvert", "ShaderNodeGamma",
+    "ShaderNodeBrightContrast", "ShaderNodeBlackbody", "ShaderNodeMapping",
+    "ShaderNodeRGBCurve", "ShaderNodeVectorCurve", "ShaderNodeFloatCurve", CONVERT,
+})
+EMISSION_INPUTS = ("Emission Color", "Emission Strength")
+
+
+def folds_to_constant(graph: ir.Graph, value: Any, seen: dict | None = None) -> bool:
+    """Whether an input value (a constant or a Link) is a constant once Cycles has folded
+    the graph: unlinked, or fed only by CYCLES_FOLDED nodes with constant inputs."""
+    if not isinstance(value, ir.Link):
+        return True
+    seen = {} if seen is None else seen
+    if value.node not in seen:
+        seen[value.node] = False  # a cycle is not constant
+        src = graph.nodes.get(value.node)
+        seen[value.node] = src is not None and src.type in CYCLES_FOLDED and all(
+            folds_to_constant(graph, v, seen) for v in src.inputs.values())
+    return seen[value.node]
+
+
+def _principled_compile(graph: ir.Graph, nd: ir.Node) -> ir.Node:
+    """Record which emission inputs Cycles sees as constants (props "cycles_constant")."""
+    const = [i for i in EMISSION_INPUTS if folds_to_constant(graph, nd.inputs.get(i))]
+    return replace(nd, props={**nd.props, "cycles_constant": const})
+
+
+def _gate(ar: Any, emission: tuple, value: Any, on_max: bool) -> tuple:
+    """emission where the constant `value` (its largest component if on_max) exceeds
+    WEIGHT_CUTOFF, else 0; over a range still undecided, the union of both."""
+    top = value
+    if on_max:
+        top = ar.max(ar.max(value[0], value[1]), value[2])
+    on = ar.gt(top, WEIGHT_CUTOFF)
+    return tuple(ar.select(on, e, 0.0) for e in emission)
+
+
+def _emission_compiled(ar: Any, nd: Any, emission: tuple, inp: dict) -> tuple:
+    """Principled's emission as Cycles compiles it (has_surface_emission)."""
+    const = nd.props.get("cycles_constant")
+    if const is None:  # a node not compiled by compile_graph: unlinked inputs only
+        const = [i for i in EMISSION_INPUTS if not isinstance(nd.inputs.get(i), ir.Link)]
+    if "Emission Color" in const:
+        emission = _gate(ar, emission, inp["Emission Color"], True)
+    if "Emission Strength" in const:
+        emission = _gate(ar, emission, inp["Emission Strength"], False)
+    return emission
+
+
 @node("ShaderNodeBsdfPrincipled")
 def principled(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]:
-    """Principled BSDF: Emission Color × Emission Strength × clamped Alpha reaches the bake.
-    Cycles attenuates that emission by the Sheen and Coat layers' albedo (lookup tables we
-    do not reproduce), so an emitting Principled with Sheen or Coat is unsupported."""
+    """Principled BSDF: Emission Color × Emission Strength × clamped Alpha reaches the bake,
+    where Cycles compiles the emission at all (`_emission_compiled`). Cycles attenuates
+    that emission by the Sheen and Coat layers' albedo (lookup tables we do not
+    reproduce), so an emitting Principled with Sheen or Coat is unsupported."""
     strength = inp["Emission Strength"]
     emitting = bool(np.any(np.abs(np.asarray(ar.bounds(strength))) > 0.0))
     if emitting and (_layer_present(ar, inp["Sheen Weight"])
@@ -90,7 +151,15 @@ def principled(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]:
                                      "not supported; set Sheen and Coat Weight to 0 or use "
                                      "an Emission shader added to the BSDF")
     alpha = ar.clamp(inp["Alpha"], 0.0, 1.0)
-    return {"BSDF": Closure(_scale(inp["Emission Color"], strength * alpha))}
+    emission = _scale(inp["Emission Color"], strength * alpha)
+    return {"BSDF": Closure(_emission_compiled(ar, nd, emission, inp))}
+
+
+principled.compile_hook = _principled_compile
+
+
+# the Sheen / Coat refusal depends on these inputs' range: probed at Sampler construction
+principled.range_checked_inputs = ("Emission Strength", "Sheen Weight", "Coat Weight")
 
 
 @node("ShaderNodeOutputMaterial")

@@ -83,3 +83,7 @@ def wave_texture(ar, node, inp: dict[str, Any], ctx) -> dict[str, Any]:
         n = n + term
     f = _profile(ar, n, props.get("wave_profile", "SIN"))
     return {"Fac": f, "Color": (f, f, f)}
+
+
+# the distortion fBm's octave inputs (noise._scalar): probed at Sampler construction
+wave_texture.range_checked_inputs = ("Detail", "Detail Roughness")
