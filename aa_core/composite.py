@@ -51,6 +51,17 @@ def to_truth(c) -> Truth:
     return Truth(b, ~b)
 
 
+def _exact_quotient(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """x / y where it is an integer K that float32 and float64 division both give
+    exactly (x, y float32 numbers, fmod(x, y) == 0, |K| < 2^24, y != 0); NaN elsewhere.
+    Float division is monotone, so every float value at or beyond x (in the quotient's
+    direction) divides to at least K."""
+    k = x / y
+    f32 = (x == x.astype(np.float32)) & (y == y.astype(np.float32))
+    ok = f32 & (y != 0) & (np.fmod(x, y) == 0) & (np.abs(k) < 2.0**24) & (k == np.round(k))
+    return np.where(ok, k, np.nan)
+
+
 def _const_value(ar, x):
     """(N,) array if x is a constant (plain number/array or a zero-width form), else None."""
     if not ar.is_form(x):
@@ -190,8 +201,28 @@ class Composite:
         return self._mod_range(a - self.trunc(a / b) * b, b, sign_of=a)
 
     def mod_floored(self, a, b):
-        """a - floor(a / b) * b."""
-        return self._mod_range(a - self.floor(a / b) * b, b)
+        """a - floor(a / b) * b. Where b is one number and a / b is at least an integer K
+        that the float division gives exactly (see `_exact_quotient`) and below K + 1
+        after outward rounding, the floor is K: a - K b (0 for a point); the outward
+        rounding alone would straddle K - 1 (mod_floored(2, 2) would bound as [0, 2))."""
+        q = self.floor(a / b)
+        generic = self._mod_range(a - q * b, b)
+        if not (self.is_form(a) or self.is_form(b)):
+            return generic
+        (al, ah), (bl, bh) = (self.bounds(x) if self.is_form(x) else (x, x) for x in (a, b))
+        al, ah, bl, bh, qhi = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64)
+                                                    for x in (al, ah, bl, bh, self.bounds(q)[1])))
+        with np.errstate(all="ignore"):
+            k = _exact_quotient(np.where(bl > 0, al, ah), bl)
+        single = (bl == bh) & (k == qhi)  # NaN (not exact) compares unequal
+        if not single.any():
+            return generic
+        n = len(single)
+        k = np.where(single, k, 0.0)
+        point = single & (al == ah)  # a = K b exactly: the float evaluation gives 0
+        tight = self.select(Truth(point, ~point), self.const(np.zeros(n), n),
+                            self._mod_range(a - self.const(k, n) * b, b))
+        return self.select(Truth(single, ~single), tight, generic)
 
     def mod_integer(self, k, m: float):
         """mod_floored(k, m) for an integer-valued k (a floor/ceil/round result) and an

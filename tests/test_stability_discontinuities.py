@@ -94,11 +94,6 @@ def test_checker_interior_boxes_exact():
         assert np.all(w[m] <= 1e-6), (m, w[m])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "aa_core composite.mod_floored: floor of the outward-rounded quotient straddles an "
-    "integer when a is an exact multiple of b, so mod_floored(2, 2) bounds as [0, 2) "
-    "(Checker and Brick now use mod_integer; Math Floored Modulo / Wrap / Snap / Vector "
-    "Math Modulo of integer-valued inputs still get the loose bound)"))
 @pytest.mark.parametrize("method", su.METHODS)
 def test_mod_floored_of_exact_multiple(method):
     from affine_bake.aa_core import arithmetic
@@ -107,6 +102,25 @@ def test_mod_floored_of_exact_multiple(method):
     for a in (0.0, 2.0, 6.0):
         lo, hi = ar.bounds(ar.mod_floored(ar.from_range(np.array([a]), np.array([a])), 2.0))
         assert lo[0] >= -1e-6 and hi[0] <= 1e-6, (a, lo, hi)
+
+
+@pytest.mark.parametrize("method", su.METHODS)
+def test_mod_floored_from_exact_multiple_tight_and_sound(method):
+    """A range starting at an exact multiple bounds tightly ([2, 3] mod 2 in [0, 1], was
+    [0, 2)); a quotient that is an integer only in real arithmetic (3 mod -0.6: the float
+    quotient rounds to -5, the real one is just below) keeps both float outcomes."""
+    from affine_bake.aa_core import arithmetic
+
+    ar, pa = arithmetic(method), arithmetic("point")
+    cases = [(2.0, 3.0, 2.0), (-4.0, -3.5, 2.0), (2.0, 3.0, -2.0), (3.0, 3.0, -0.6),
+             (0.5, 0.5, 0.25), (6.0, 6.0, 3.0)]
+    for alo, ahi, b in cases:
+        lo, hi = ar.bounds(ar.mod_floored(ar.from_range(np.array([alo]), np.array([ahi])), b))
+        xs = np.linspace(alo, ahi, 1001)
+        ys = pa.mod_floored(xs, b)
+        assert (ys >= lo[0]).all() and (ys <= hi[0]).all(), (alo, ahi, b, lo, hi)
+        if (alo, ahi, b) == (2.0, 3.0, 2.0):
+            assert hi[0] <= 1.0 + 1e-5, (lo, hi)
 
 
 def test_point_sampling_misses_jumps():
@@ -169,19 +183,20 @@ def _brick_zero_row_height(nt):
     return t.outputs["Fac"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "shader_nodes/nodes/brick.py brick_texture: Row Height 0 makes row = floor(py / 0) and "
-    "y = height * fract(py / height) = 0 * NaN, so the point Fac is 0 everywhere while "
-    "Cycles bakes 1 (mortar) — the Brick Width 0 case was fixed (x = p + offset), the row "
-    "height has the same problem; the bounds ([1, 1]) hold Cycles but not our own points "
-    "(found by test_random_graphs, IR-direct)"))
 def test_brick_zero_row_height_matches_cycles():
+    """Row Height 0: Cycles' row is int(floor(py / 0)) = INT_MIN and y = py - 0 · row = py,
+    so everything is mortar (Fac 1); points match Cycles and every method's bounds hold
+    both the points and Cycles' samples (found by test_random_graphs, IR-direct)."""
     import cycles_check
 
     obj = su.fresh_plane()
     su.emit_material(obj, _brick_zero_row_height)
     ours, cycles, covered = cycles_check.point_errors(obj, resolution=8)
     assert np.abs(ours - cycles)[covered].max() < 1e-4
+    s = su.sampler(obj)
+    su.assert_sound(su.measure(s, *su.grid_boxes(8), k=5))
+    for m in su.METHODS:
+        assert su.cycles_violations(obj, m, regions=4, per_region=2)[0] == 0, m
 
 
 def _brick_negative(nt):
@@ -193,14 +208,16 @@ def _brick_negative(nt):
     return t.outputs["Color"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "shader_nodes/nodes/brick.py: Brick Width -1 together with Mortar Smooth -1 (offset 0 "
-    "every row, squash 0.5 every 2nd row): the Color bounds over 8 × 8 UV regions miss "
-    "63..69 of 256 Cycles samples in aa, raa and ia while the points match Cycles to 7e-8 "
-    "(either negative setting alone is fine; found by test_random_graphs)"))
 @pytest.mark.parametrize("method", su.METHODS)
 def test_brick_negative_width_and_smooth_bounds(method):
+    """Brick Width -1 with Mortar Smooth -1 (Fac 0 everywhere, so the tint shows): a
+    negative width reverses floor((x + offset) / width) over a box, and the tint's cell
+    range must take both ends' floors in order (it missed 63 of 256 Cycles samples when
+    it enumerated none); dense points and Cycles' samples inside (found by
+    test_random_graphs)."""
     obj = su.fresh_plane()
     su.emit_material(obj, _brick_negative)
     bad, _ = su.cycles_violations(obj, method, regions=8, per_region=2)
     assert bad == 0
+    meas = su.measure(su.sampler(obj), *su.grid_boxes(8), k=5, methods=(method,))
+    su.assert_sound(meas, methods=(method,))

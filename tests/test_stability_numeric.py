@@ -2,8 +2,8 @@
 precision wrap (1e5, 1e6), tiny and zero-width regions, very large scale factors, values
 beyond float32 and NaN / inf socket defaults.
 
-Bounds must stay conservative (dense samples and Cycles inside) and NaN-free; where Cycles
-and Affine Bake disagree on non-finite values the tests are xfail with the reason.
+Bounds must stay conservative (dense samples and Cycles inside) and NaN-free; non-finite
+values follow Cycles (its film writes 0 for a non-finite sample: api.cycles_finite).
 """
 
 from __future__ import annotations
@@ -128,13 +128,6 @@ def test_inf_default_is_clamped_by_blender():
     assert stored[0] == FLT_MAX and np.isnan(stored[1])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "float32 overflow: Cycles evaluates in float32 and discards non-finite samples (the bake "
-    "texel is 0) once a value overflows (measured from ~1.1e38, where the sum of the three "
-    "channels exceeds FLT_MAX), while Affine Bake evaluates in float64: exp(100 u) is "
-    "5.25e40 at u = 0.94 against Cycles' 0; u·1e30·1e30 and u + FLT_MAX (an inf default) "
-    "likewise. The bounds (and points) should include 0 where |value| may exceed ~1e38, or "
-    "the sampler should refuse: 24, 168 and 384 of 64..1024 Cycles samples fall outside"))
 @pytest.mark.parametrize("build", [_exp100, _times_1e60, _plus_default(float("inf"))],
                          ids=["exp100u", "u*1e60", "u+inf_default"])
 def test_float32_overflow_matches_cycles(build):
@@ -143,11 +136,6 @@ def test_float32_overflow_matches_cycles(build):
     assert bad == 0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "a NaN socket default (Blender keeps NaN; Cycles bakes 0 for the non-finite sample) "
-    "reaches points and bounds as NaN: api.Sampler.points gives NaN and Sampler.bounds "
-    "(-> np.minimum.at) gives NaN bounds. Expected: refuse in translate/Sampler with a "
-    "BakeInputError naming the node and socket, or treat it as Cycles does (0)"))
 def test_nan_default_refused_or_matched():
     from affine_bake import oracle
     from affine_bake.shader_nodes.errors import BakeInputError
@@ -180,12 +168,6 @@ def _duplicate_point_curve(nt):
     return c.outputs[0]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "shader_nodes/nodes/ramp.py _curve_props copies NaN entries of Blender's curve table "
-    "(two points at one x + EXTRAPOLATED: CurveMapping.evaluate is NaN below the first x; "
-    "found by test_random_graphs): Cycles bakes 0 there (NaN samples are discarded), while "
-    "Sampler.points gives NaN for u < 0.5, aa/raa bounds are NaN and ia bounds miss "
-    "samples. Expected: refuse with a BakeInputError naming the node, or match Cycles"))
 def test_nan_curve_table_refused_or_matched():
     from affine_bake import oracle
     from affine_bake.shader_nodes.errors import BakeInputError
@@ -203,3 +185,27 @@ def test_nan_curve_table_refused_or_matched():
     for m in su.METHODS:
         bad, _ = su.cycles_violations(obj, m, regions=8, per_region=1)
         assert bad == 0, m
+
+
+def test_cycles_finite_rule():
+    """api.cycles_finite is Cycles' film_clamp_light: each NaN / inf / beyond-float32
+    channel becomes 0, then the whole sample is 0 where the float32 sum of |channels|
+    overflows; a 1-channel target counts as grey. cycles_finite_bounds joins 0 into the
+    boxes that may produce such values and turns NaN bounds infinite."""
+    from affine_bake.api import cycles_finite, cycles_finite_bounds
+
+    big = 1.2e38  # finite in float32; three of them overflow the sum
+    v = np.array([[np.nan, 1.0, -2.0], [big, big, -big], [4e38, 1.0, 1.0], [1e38, 1e38, 1.0]])
+    assert np.array_equal(cycles_finite(v), [[0, 1, -2], [0, 0, 0], [0, 1, 1],
+                                             [1e38, 1e38, 1.0]])
+    assert np.array_equal(cycles_finite(np.array([[big], [1e38], [np.inf]])), [[0], [1e38], [0]])
+    lo = np.array([[1.0, 1.0, 1.0], [np.nan, 1.0, 1.0], [1.0, 1.0, 1.0], [np.inf, 1.0, 1.0]])
+    hi = np.array([[2.0, 2.0, 2.0], [np.nan, 2.0, 2.0], [big, big, big], [-np.inf, 1.0, 1.0]])
+    rows = np.array([True, True, True, False])
+    blo, bhi, zeroed = cycles_finite_bounds(lo, hi, rows)
+    assert zeroed.tolist() == [False, True, True, False]
+    assert np.array_equal(blo[:3], [[1, 1, 1], [-np.inf, 0, 0], [0, 0, 0]])
+    assert np.array_equal(bhi[:3], [[2, 2, 2], [np.inf, 2, 2], [big, big, big]])
+    _, _, zeroed = cycles_finite_bounds(lo[2:3], np.array([[big, big, 1.0]]), rows[:1])
+    assert not zeroed.any()  # 2.4e38 + 1: the sum cannot overflow
+    assert np.isinf(blo[3, 0]) and np.isinf(bhi[3, 0])  # rows not selected: untouched

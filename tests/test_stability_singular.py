@@ -4,7 +4,7 @@ division through 0, sqrt/log/pow at their domain edges, tan at a pole, asin/acos
 
 Range methods must stay conservative (dense samples inside), never give NaN (an unbounded
 result is (-inf, inf)), and be unbounded only in boxes that touch the singularity. Cycles'
-1-spp samples lie inside. The baker must keep NaN out of textures (xfail: it does not yet).
+1-spp samples lie inside. The baker keeps NaN out of textures.
 """
 
 from __future__ import annotations
@@ -120,12 +120,6 @@ def test_arithmetic_domain_edges(name):
 
 
 # --------------------------------------------------------------------------- the baker
-@pytest.mark.xfail(strict=True, reason=(
-    "bake/texels.py rasterize/_integrate: texels are summed-area tables (cumsum) of leaf "
-    "bounds; one unbounded leaf (tan pole, 1/x at 0, log at 0) puts inf - inf = NaN into the "
-    "cumulative sums, so NaN value/lo/hi spread to every texel after it (432 of 768 channel "
-    "values at 16², tan(3.2 u)); stats certified_max_error becomes NaN and "
-    "pixels_over_tolerance stops counting them"))
 @pytest.mark.parametrize("name", ["tan_pole", "divide_zero", "log"])
 def test_bake_keeps_nan_out(name):
     from affine_bake.bake import bake_texture
@@ -148,12 +142,6 @@ def _narrow_peak(nt, eps: float = 1e-24):
     return math(nt, "DIVIDE", 1.0, math(nt, "ADD", math(nt, "MULTIPLY", d, d), eps))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bake/texels.py _integrate: the summed-area tables cancel catastrophically when a leaf "
-    "bound is huge (here hi ≈ 1e24 next to u = 0.5): texels far from the peak, e.g. (0, 10) "
-    "at 16², get hi = 40.5 while the texel mean is 42.7 (samples 28.7..63.0): "
-    "non-conservative texel bounds; SUM_SLACK (1e-12 relative to the texel) does not cover "
-    "rounding relative to the running sums"))
 def test_bake_bounds_survive_huge_neighbours():
     from affine_bake.bake import bake_texture
 
@@ -183,12 +171,6 @@ def test_bake_unbounded_region_bounds_api():
 
 
 # ---------------------------------------------------------- found by test_random_graphs
-@pytest.mark.xfail(strict=True, reason=(
-    "shader_nodes/nodes/perlin.py snoise (_linearised_form): in aa/raa an unbounded "
-    "coordinate gives NaN bounds (m = (qlo + qhi)/2 = inf - inf; |k| * slack = 0 * inf) "
-    "where IA gives the full range ±1.0005 (1D) / ±1.02 (3D); so Noise (any type and "
-    "dimension, Fac and Color) with Scale = 1 / (u - 0.5) has NaN aa/raa bounds on the "
-    "boxes touching u = 0.5"))
 @pytest.mark.parametrize("method", ["aa", "raa"])
 def test_noise_of_unbounded_coordinates(method):
     from affine_bake.shader_nodes.nodes import perlin
@@ -209,8 +191,6 @@ def _noise_unbounded_scale(nt):
     return su.socket(t, "Color", outputs=True)
 
 
-@pytest.mark.xfail(strict=True, reason="perlin.snoise NaN for unbounded coordinates in aa/raa "
-                   "(see test_noise_of_unbounded_coordinates)")
 def test_noise_with_unbounded_scale_material():
     obj = su.fresh_plane()
     su.emit_material(obj, _noise_unbounded_scale)
@@ -231,14 +211,6 @@ def _voronoi_zero_lacunarity(dims: str, feature: str, output: str):
     return build
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "shader_nodes/nodes/voronoi.py: fractal Voronoi (Detail 2) with Lacunarity 0 divides the "
-    "Position by an octave scale of 0: Sampler.points gives NaN in x and y at every texel, "
-    "where Cycles bakes 0 (its non-finite sample is discarded); bounds are (-inf, inf) "
-    "(conservative, but the points are NaN). Found by test_random_graphs (Lacunarity linked "
-    "to (u + v) / 3, 0 at the UV corner). Same class as the NaN default and the NaN curve "
-    "table in test_stability_numeric: Cycles writes 0 for a non-finite sample. 1D Smooth "
-    "F1, output W: NaN points under finite aa bounds"))
 @pytest.mark.parametrize("dims,feature,output", [("2D", "F1", "Position"),
                                                  ("1D", "SMOOTH_F1", "W")])
 def test_voronoi_zero_lacunarity_matches_cycles(dims, feature, output):
@@ -249,3 +221,99 @@ def test_voronoi_zero_lacunarity_matches_cycles(dims, feature, output):
     ours, cycles, covered = cycles_check.point_errors(obj, resolution=4)
     assert not np.isnan(ours).any()
     assert np.abs(ours - cycles)[covered].max() < 1e-4
+
+
+def _random_leaves(seed: int, depth: int = 8):
+    """A random quadtree of leaves over the unit square (1/2 .. 2^-depth wide), with
+    random bounds in [-1, 1]: a bpy-free input for the rasteriser."""
+    from affine_bake.bake.refine import Leaves
+
+    rng = np.random.default_rng(seed)
+    lo, size = np.zeros((1, 2)), np.ones(1)
+    out_lo, out_size = [], []
+    for level in range(depth + 1):
+        split = (rng.random(len(size)) < 0.8) & (level < depth) | (level == 0)
+        out_lo.append(lo[~split])
+        out_size.append(size[~split])
+        h = size[split] / 2
+        lo = np.concatenate([lo[split] + np.array(d) * h[:, None]
+                             for d in ((0, 0), (1, 0), (0, 1), (1, 1))])
+        size = np.tile(h, 4)
+    box_lo, s = np.concatenate(out_lo), np.concatenate(out_size)
+    n = len(s)
+    a, b = rng.uniform(-1, 1, (2, n, 3))
+    level = np.repeat(-np.log2(s)[:, None], 2, axis=1).astype(np.int16)
+    return Leaves(box_lo, box_lo + s[:, None], np.minimum(a, b), np.maximum(a, b), level,
+                  np.zeros(n, np.uint8), rng.choice([1.0, 0.5, 0.25], n, p=[0.8, 0.1, 0.1]))
+
+
+def _texels_of(leaves, k: int, n: int) -> np.ndarray:
+    """(T,) flat indices of the n × n texels that leaf k overlaps with positive area."""
+    a, b = leaves.box_lo[k] * n, leaves.box_hi[k] * n
+    i = np.arange(int(np.floor(a[0])), int(np.ceil(b[0])))
+    j = np.arange(int(np.floor(a[1])), int(np.ceil(b[1])))
+    return (j[:, None] * n + i[None, :]).ravel()
+
+
+def test_rasterize_texels_see_only_their_leaves():
+    """A leaf made unbounded (-inf, inf) or huge (±1e300) changes only the texels it
+    overlaps: the others keep exactly the bounds of the clean raster; no value is NaN or
+    beyond float32, the unbounded texels are (-inf, inf)."""
+    from affine_bake.bake.texels import rasterize
+
+    n = 32
+    leaves = _random_leaves(3)
+    clean = rasterize(leaves, n, n)
+    big = np.argsort(leaves.area)[-3:]  # the largest leaves: several texels each
+    leaves.lo[big[0]], leaves.hi[big[0]] = -np.inf, np.inf
+    leaves.lo[big[1]], leaves.hi[big[1]] = -1e300, 1e300
+    leaves.hi[big[2], 1] = np.inf
+    tx = rasterize(leaves, n, n)
+    touched = np.zeros(n * n, dtype=bool)
+    for k in big:
+        touched[_texels_of(leaves, k, n)] = True
+    touched = touched.reshape(n, n)
+    for name in ("lo", "hi", "value"):
+        assert np.array_equal(getattr(tx, name)[~touched], getattr(clean, name)[~touched]), name
+    cov = tx.covered
+    assert not np.isnan(tx.value[cov]).any() and not np.isnan(tx.lo[cov]).any()
+    assert (np.abs(tx.value[cov]) <= np.finfo(np.float32).max).all()
+    inf = _texels_of(leaves, big[0], n)
+    assert np.isinf(tx.lo.reshape(n * n, 3)[inf]).all()
+    assert np.isinf(tx.hi.reshape(n * n, 3)[inf]).all()
+    assert np.isinf(tx.error[touched]).sum() >= len(inf)
+
+
+def test_rasterize_bounds_hold_exact_texel_means():
+    """Each texel's bound holds the exact (rational) area-weighted mean of its leaves'
+    bounds — the mean over the texel of any function inside the leaf bounds — with leaf
+    bounds of mixed magnitude (1e-3 .. 1e12) next to each other."""
+    from fractions import Fraction
+
+    from affine_bake.bake.texels import rasterize
+
+    n = 16
+    leaves = _random_leaves(5, depth=7)
+    scale = 10.0 ** np.random.default_rng(0).integers(-3, 13, len(leaves))
+    leaves.lo *= scale[:, None]
+    leaves.hi *= scale[:, None]
+    tx = rasterize(leaves, n, n)
+    for t in range(0, n * n, 7):
+        j, i = divmod(t, n)
+        total, lo_sum, hi_sum = Fraction(0), [Fraction(0)] * 3, [Fraction(0)] * 3
+        near = ((leaves.box_lo[:, 0] * n < i + 1) & (leaves.box_hi[:, 0] * n > i)
+                & (leaves.box_lo[:, 1] * n < j + 1) & (leaves.box_hi[:, 1] * n > j))
+        for k in np.flatnonzero(near).tolist():
+            a = [Fraction(x) * n for x in leaves.box_lo[k]]
+            b = [Fraction(x) * n for x in leaves.box_hi[k]]
+            ox = min(b[0], i + 1) - max(a[0], i)
+            oy = min(b[1], j + 1) - max(a[1], j)
+            if ox <= 0 or oy <= 0:
+                continue
+            w = ox * oy * Fraction(leaves.cover[k])
+            total += w
+            lo_sum = [s + w * Fraction(leaves.lo[k, c]) for c, s in enumerate(lo_sum)]
+            hi_sum = [s + w * Fraction(leaves.hi[k, c]) for c, s in enumerate(hi_sum)]
+        for c in range(3):
+            assert Fraction(tx.lo[j, i, c]) <= lo_sum[c] / total, (j, i, c)
+            assert Fraction(tx.hi[j, i, c]) >= hi_sum[c] / total, (j, i, c)

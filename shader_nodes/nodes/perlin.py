@@ -167,12 +167,13 @@ def _wrap_shift(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]
         k = np.round((x - r) / WRAP)
         corr = np.where(np.abs(x) >= WRAP_CORRECTION_AT, 0.5, 0.0)
         return k, corr
-    klo, clo = piece(lo)
-    khi, chi = piece(hi)
-    same = (klo == khi) & (clo == chi) & np.isfinite(lo) & np.isfinite(hi)
-    # a wrap piece [k*1e5, (k+1)*1e5): its right end maps back to 0, so a box touching
-    # the upper end exactly is split; treat touching as crossing
-    same &= ~((np.fmod(hi, WRAP) == 0.0) & (hi != lo) & (np.abs(hi) >= WRAP))
+    with np.errstate(invalid="ignore"):  # fmod(inf): an unbounded coordinate, not same
+        klo, clo = piece(lo)
+        khi, chi = piece(hi)
+        same = (klo == khi) & (clo == chi) & np.isfinite(lo) & np.isfinite(hi)
+        # a wrap piece [k*1e5, (k+1)*1e5): its right end maps back to 0, so a box touching
+        # the upper end exactly is split; treat touching as crossing
+        same &= ~((np.fmod(hi, WRAP) == 0.0) & (hi != lo) & (np.abs(hi) >= WRAP))
     shift = np.where(same, -klo * WRAP + clo, 0.0)
     return shift, same
 
@@ -1040,16 +1041,19 @@ def _linearised_form(ar: Any, coords: list[Any], shifts, qlo, qhi, rlo, rhi, slo
                      res_lo, res_hi, small: np.ndarray, slack: list[np.ndarray]) -> Any:
     """slope . (q - centre) + [residual range], intersected with the cell-joined range:
     affine in the input forms, so correlation with upstream is kept. Regions without a
-    linearisation get their range as a fresh form."""
+    linearisation get their range as a fresh form (also where a coordinate is unbounded
+    or too wide: only `small` regions read the coordinate's centre and slack, so
+    inf - inf and 0 * inf never reach the form)."""
     c0 = np.where(small, 0.5 * (res_lo + res_hi), 0.5 * (rlo + rhi))
     radius = np.where(small, 0.5 * (res_hi - res_lo), 0.5 * (rhi - rlo))
     terms = []
     for i, coord in enumerate(coords):
-        m = 0.5 * (qlo[i] + qhi[i])
+        with np.errstate(invalid="ignore", over="ignore"):
+            m = np.where(small, 0.5 * qlo[i] + 0.5 * qhi[i], 0.0)
         k = np.where(small, slope[i], 0.0)
         c0 = c0 + k * (shifts[i] - m)
         # the float32 rounding of q moves it by up to slack off the form's value
-        radius = radius + np.abs(k) * slack[i]
+        radius = radius + np.abs(k) * np.where(small, slack[i], 0.0)
         terms.append((k, coord))
     return ar.intersect(ar.linear(c0, terms, radius), rlo, rhi)
 

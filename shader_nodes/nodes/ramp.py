@@ -251,7 +251,7 @@ def _linearise(table, lo, hi, gmin, gmax, glo, ghi, ka, kb, extrapolate):
 
 def _rounding(table, k, lo, hi) -> np.ndarray:
     """Allowance for Cycles' float32 arithmetic in the lookup (N, C)."""
-    big = np.max(np.abs(table), axis=0)[None, :]
+    big = np.max(np.where(np.isnan(table), 0.0, np.abs(table)), axis=0)[None, :]
     reach = np.maximum(np.abs(np.nan_to_num(lo)), np.abs(np.nan_to_num(hi)))[:, None]
     return 3.0 * _F32_EPS * (big + np.abs(k) * (reach + 1.0)) + 1e-12
 
@@ -276,13 +276,21 @@ def lookup(ar, table, f, interpolate: bool, extrapolate: bool,
     st = _RangeTable(table)
     if not interpolate:
         gmin, gmax = _eval_range(table, st, lo, hi, False, False)
+        gmin, gmax = np.where(np.isnan(gmin), -np.inf, gmin), np.where(np.isnan(gmax), np.inf, gmax)
         return [ar.from_range(gmin[:, c], gmax[:, c]) for c in range(len(channels))]
     gmin, gmax, glo, ghi, ka, kb = _eval_range(table, st, lo, hi, True, extrapolate)
-    k, emin, emax = _linearise(table, lo, hi, gmin, gmax, glo, ghi, ka, kb, extrapolate)
+    with np.errstate(invalid="ignore"):
+        k, emin, emax = _linearise(table, lo, hi, gmin, gmax, glo, ghi, ka, kb, extrapolate)
     slack = _rounding(table, k, lo, hi)
     gmin, gmax = gmin - slack, gmax + slack
     emin = np.clip(emin - slack, -_BIG, _BIG)
     emax = np.clip(emax + slack, -_BIG, _BIG)
+    # a NaN entry (Blender's curve table can hold NaN) read over the box: Cycles' sample
+    # is NaN there (the film writes 0), so the lookup is unbounded (api.cycles_finite_bounds)
+    nan = np.isnan(gmin) | np.isnan(gmax) | np.isnan(emin) | np.isnan(emax)
+    if nan.any():
+        gmin, gmax = np.where(nan, -np.inf, gmin), np.where(nan, np.inf, gmax)
+        k, emin, emax = np.where(nan, 0.0, k), np.where(nan, -_BIG, emin), np.where(nan, _BIG, emax)
     out = []
     for c in range(len(channels)):
         form = ar.linear(0.5 * (emin[:, c] + emax[:, c]), [(k[:, c], f)],

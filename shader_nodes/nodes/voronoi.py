@@ -106,6 +106,17 @@ def _position4(n: int, pos):
     return list(pos) + [None] * (4 - n)
 
 
+def _non_finite_where(ar, mask: np.ndarray, x):
+    """x, but NaN (point) or unbounded (ranges) where mask: a value Cycles computes as
+    non-finite (its film writes 0 for it: api.cycles_finite)."""
+    if not mask.any():
+        return x
+    n = mask.shape[0]
+    if ar.name == "point":
+        return np.where(mask, np.nan, x)
+    return ar.select(mask, ar.from_range(np.full(n, -np.inf), np.full(n, np.inf)), x)
+
+
 def fractal_fx(ar, coords, prm: Params, n_batch: int):
     """fractal_voronoi_x_fx: weighted Distance and Color sums, Position lerped per octave."""
     dist, color, pos = ar.const(0.0, n_batch), [ar.const(0.0, n_batch)] * 3, [None] * 4
@@ -117,11 +128,13 @@ def fractal_fx(ar, coords, prm: Params, n_batch: int):
             wf = w.astype(np.float64)
             dist = dist + out["distance"] * wf
             color = [c + o * wf for c, o in zip(color, out["color"], strict=True)]
-            inv = 1.0 / factor.astype(np.float64)
+            # Lacunarity 0: an octave scale of 0, Position / 0 is not finite in Cycles
+            lost = (factor == 0) & (w != 0)
+            inv = 1.0 / np.where(lost, 1.0, factor.astype(np.float64))
             for k, p in enumerate(_position4(prm.n, out["position"])):
                 if p is not None:
                     prev = pos[k] if pos[k] is not None else ar.const(0.0, n_batch)
-                    pos[k] = prev + (p * inv - prev) * wf
+                    pos[k] = _non_finite_where(ar, lost, prev + (p * inv - prev) * wf)
             total = total + wf
         factor = factor * prm.lacunarity
     if prm.normalize:
@@ -140,8 +153,9 @@ def fractal_distance_to_edge(ar, coords, prm: Params, n_batch: int):
         if w.any():
             out = _octave(ar, _octave_coords(ar, coords, factor), prm, n_batch)
             wf = w.astype(np.float64)
-            inv = 1.0 / factor.astype(np.float64)
-            total = total + (maxd * inv - total) * wf
+            with np.errstate(divide="ignore", invalid="ignore"):  # Lacunarity 0: as Cycles
+                inv = 1.0 / factor.astype(np.float64)
+                total = total + (maxd * inv - total) * wf
             dist = dist + (ar.min(dist, out["distance"] * inv) - dist) * wf
         factor = factor * prm.lacunarity
     if prm.normalize:
