@@ -9,11 +9,15 @@ from .job import BakeResult
 
 
 def rgba(result: BakeResult, alpha: str = "coverage") -> np.ndarray:
-    """(H, W, 4) float32 pixels, row 0 at the bottom; alpha = coverage or 1 ("opaque")."""
+    """(H, W, 4) float32 pixels, row 0 at the bottom; alpha = coverage or 1 ("opaque").
+
+    Filled in place (no float64 full-size temporaries: 8192² RGBA is 1 GiB as float32).
+    """
     v = result.value
-    rgb = v if v.shape[2] == 3 else np.repeat(v[..., :1], 3, axis=2)
-    a = result.coverage if alpha == "coverage" else np.ones(result.coverage.shape)
-    return np.concatenate([rgb, a[..., None]], axis=2).astype(np.float32)
+    out = np.empty(v.shape[:2] + (4,), np.float32)
+    out[..., :3] = v if v.shape[2] == 3 else v[..., :1]
+    out[..., 3] = result.coverage if alpha == "coverage" else 1.0
+    return out
 
 
 def create_image(result: BakeResult, name: str, alpha: str = "opaque",
@@ -30,6 +34,6 @@ def create_image(result: BakeResult, name: str, alpha: str = "opaque",
         image = bpy.data.images.new(name, w, h, alpha=True, float_buffer=True)
     srgb = result.stats.get("colorspace") == "srgb"
     image.colorspace_settings.name = "Linear Rec.709" if srgb else "Non-Color"
-    image.pixels.foreach_set(rgba(result, alpha).ravel())
+    image.pixels.foreach_set(rgba(result, alpha).reshape(-1))
     image.update()
     return image

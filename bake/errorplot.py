@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .pngio import ROWS_PER_BLOCK
+
 _FONT = {  # 3x5 glyphs, rows top to bottom
     "0": ["###", "#.#", "#.#", "#.#", "###"], "1": [".#.", "##.", ".#.", ".#.", "###"],
     "2": ["###", "..#", "###", "#..", "###"], "3": ["###", "..#", ".##", "..#", "###"],
@@ -44,8 +46,17 @@ def ramp(t: np.ndarray) -> np.ndarray:
     return _RAMP[i] * (1 - f) + _RAMP[i + 1] * f
 
 
-def colour_errors(error: np.ndarray, tolerance: float) -> np.ndarray:
-    """(H, W) errors (NaN = no face) -> (H, W, 3) colours."""
+def colour_errors(error: np.ndarray, tolerance: float,
+                  out: np.ndarray | None = None) -> np.ndarray:
+    """(H, W) errors (NaN = no face) -> (H, W, 3) float32 colours (into ``out`` if given),
+    a block of rows at a time (an 8192² plot needs no float64 full-size temporaries)."""
+    out = np.empty(error.shape + (3,), np.float32) if out is None else out
+    for r0 in range(0, error.shape[0], ROWS_PER_BLOCK):  # a loop over row blocks
+        out[r0:r0 + ROWS_PER_BLOCK] = _colour_block(error[r0:r0 + ROWS_PER_BLOCK], tolerance)
+    return out
+
+
+def _colour_block(error: np.ndarray, tolerance: float) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.log10(np.maximum(error, 1e-300) / tolerance) / DECADES + 1.0
     out = ramp(np.nan_to_num(t, nan=0.0))
@@ -102,14 +113,18 @@ def _swatch(img, top: int, left: int, colour, text: str, scale: int) -> None:
 
 def error_plot(error: np.ndarray, tolerance: float, certified: bool = True,
                min_size: int = 256) -> np.ndarray:
-    """(H', W', 3) error image with legend, row 0 at the bottom (like textures).
+    """(H', W', 3) float32 error image with legend, row 0 at the bottom (like textures).
 
-    Small textures are upscaled by an integer factor (nearest) to ``min_size``.
+    Small textures are upscaled by an integer factor (nearest) to ``min_size``; the
+    legend strip sits below the body (rows 0..strip-1, bottom first).
     """
     h, w = error.shape
     k = max(1, -(-min_size // max(min(h, w), 1)))
-    body = np.kron(colour_errors(error, tolerance), np.ones((k, k, 1)))
+    if k > 1:  # only small textures are upscaled
+        error = np.repeat(np.repeat(error, k, axis=0), k, axis=1)
     title = "CERTIFIED ERROR" if certified else "MC SPREAD - NOT CERTIFIED"
-    strip = legend(body.shape[1], tolerance, title, scale=2 if body.shape[1] < 1024 else 4)
-    top_first = np.concatenate([body[::-1], strip], axis=0)
-    return top_first[::-1]
+    strip = legend(w * k, tolerance, title, scale=2 if w * k < 1024 else 4)
+    out = np.empty((strip.shape[0] + h * k, w * k, 3), np.float32)
+    out[:strip.shape[0]] = strip[::-1]
+    colour_errors(error, tolerance, out[strip.shape[0]:])
+    return out

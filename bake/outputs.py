@@ -20,13 +20,16 @@ renamed when all are complete, so no half-written file ever has a final name.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
 
 from . import pngio
+from .pngio import ROWS_PER_BLOCK
 
 SUFFIXES = {
     "texture": ".exr",
@@ -60,13 +63,20 @@ def _temp_path(path: Path) -> Path:
 
 
 # EXR ------------------------------------------------------------------------------
-def _outward_float32(lo: np.ndarray, hi: np.ndarray):
-    """float32 copies with lo rounded down and hi up (NaN stays NaN)."""
-    lo32, hi32 = lo.astype(np.float32), hi.astype(np.float32)
-    with np.errstate(invalid="ignore"):
-        lo32 = np.where(lo32 > lo, np.nextafter(lo32, np.float32(-np.inf)), lo32)
-        hi32 = np.where(hi32 < hi, np.nextafter(hi32, np.float32(np.inf)), hi32)
-    return lo32.astype(np.float32), hi32.astype(np.float32)
+def _outward_float32(x: np.ndarray, toward: float) -> np.ndarray:
+    """A float32 copy of ``x`` rounded toward ``toward`` (-inf: down, +inf: up), NaN kept.
+
+    Rounds in place, a block of rows at a time, so the only full-size array is the result.
+    """
+    out = np.empty(x.shape, np.float32)
+    step = np.float32(toward)
+    for r0 in range(0, x.shape[0], ROWS_PER_BLOCK):  # a loop over row blocks
+        src, dst = x[r0:r0 + ROWS_PER_BLOCK], out[r0:r0 + ROWS_PER_BLOCK]
+        dst[...] = src
+        with np.errstate(invalid="ignore"):
+            wrong = dst > src if toward < 0 else dst < src
+        dst[wrong] = np.nextafter(dst[wrong], step)
+    return out
 
 
 def channel_names(channels: int) -> list[str]:
@@ -100,18 +110,28 @@ def texture_planes(value: np.ndarray, coverage: np.ndarray) -> dict[str, np.ndar
 
 
 def bound_planes(lo: np.ndarray, hi: np.ndarray) -> dict[str, np.ndarray]:
-    lo32, hi32 = _outward_float32(lo, hi)
+    """lo.* and hi.* float32 planes, rounded outward; each is a bottom-first view of a
+    top-first contiguous array, so write_exr passes it to OpenEXR without another copy."""
     names = channel_names(lo.shape[2])
-    planes = {f"lo.{n}": lo32[..., i] for i, n in enumerate(names)}
-    planes.update({f"hi.{n}": hi32[..., i] for i, n in enumerate(names)})
+    planes = {f"lo.{n}": _outward_float32(lo[::-1, :, i], -np.inf)[::-1]
+              for i, n in enumerate(names)}
+    planes.update({f"hi.{n}": _outward_float32(hi[::-1, :, i], np.inf)[::-1]
+                   for i, n in enumerate(names)})
     return planes
 
 
 # PNG ------------------------------------------------------------------------------
 def png_bytes(value: np.ndarray, srgb: bool, bits: int = 8) -> bytes:
-    """PNG of (H, W, C) linear values: sRGB-encoded when ``srgb`` (colour maps)."""
-    v = pngio.srgb_encode(value) if srgb else value
-    return pngio.encode_png(pngio.quantize(v, bits), srgb=srgb)
+    """PNG of (H, W, C) linear values: sRGB-encoded when ``srgb`` (colour maps).
+
+    Encoded and quantised a block of rows at a time (the same values as whole-array
+    encoding), so the only full-size array is the uint8/uint16 image.
+    """
+    q = np.empty(value.shape, np.uint8 if bits == 8 else np.uint16)
+    for r0 in range(0, value.shape[0], ROWS_PER_BLOCK):  # a loop over row blocks
+        v = value[r0:r0 + ROWS_PER_BLOCK]
+        q[r0:r0 + ROWS_PER_BLOCK] = pngio.quantize(pngio.srgb_encode(v) if srgb else v, bits)
+    return pngio.encode_png(q, srgb=srgb)
 
 
 def preview(value: np.ndarray, size: int = PREVIEW_SIZE) -> np.ndarray:
@@ -124,33 +144,116 @@ def preview(value: np.ndarray, size: int = PREVIEW_SIZE) -> np.ndarray:
 
 
 # writing ----------------------------------------------------------------------------
+NO_SPACE = {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is exceeded",
+            errno.EFBIG: "a file-size limit (ulimit -f, or the filesystem's largest file) "
+                         "was reached"}
+
+
+class OutputSpaceError(OSError):
+    """The output folder ran out of room (full disk, quota, file-size limit) while writing;
+    nothing was written. The message names the folder, the room needed and what to do."""
+
+
+def _serialise(payload):
+    """JSON-able payloads become their text (written as is, and counted for the room)."""
+    if isinstance(payload, bytes | str):
+        return payload
+    if isinstance(payload, dict) and all(isinstance(v, np.ndarray) for v in payload.values()):
+        return payload
+    return json.dumps(payload, indent=2, sort_keys=True, allow_nan=False)
+
+
+def payload_bytes(payload) -> int:
+    """Bytes a payload takes at most on disk (an EXR counted uncompressed)."""
+    if isinstance(payload, bytes):
+        return len(payload)
+    if isinstance(payload, str):
+        return len(payload.encode())
+    return sum(4 * v.size for v in payload.values()) + 4096  # float32 + header
+
+
 def _write_one(path: Path, payload) -> None:
     if isinstance(payload, bytes):
         path.write_bytes(payload)
-    elif isinstance(payload, dict) and all(isinstance(v, np.ndarray) for v in payload.values()):
-        write_exr(path, payload)
+    elif isinstance(payload, str):
+        path.write_text(payload)
     else:
-        path.write_text(json.dumps(payload, indent=2, sort_keys=True, allow_nan=False))
+        write_exr(path, payload)
 
 
 def write_atomic(payloads: dict[Path, object]) -> None:
     """Write every payload to a temporary name, then rename all; clean up on failure.
 
     A payload is bytes (written as is), a dict of (H, W) arrays (an EXR) or a
-    JSON-able object.
+    JSON-able object. A full disk, quota or file-size limit raises OutputSpaceError
+    with everything removed again, including a folder this call created.
     """
+    payloads = {path: _serialise(p) for path, p in payloads.items()}
     temps: dict[Path, Path] = {}
+    made: list[Path] = []
     try:
         for path, payload in payloads.items():
-            path.parent.mkdir(parents=True, exist_ok=True)
+            made += _make_folder(path.parent)
             temps[path] = _temp_path(path)
             _write_one(temps[path], payload)
         for path, temp in temps.items():
             os.replace(temp, path)
+        made = []  # complete: the folders stay
+    except (OSError, RuntimeError) as exc:  # OpenEXR raises RuntimeError("... No space ...")
+        if _no_space(exc) is None:
+            raise
+        _clean_up(temps, made)  # first, so the free space reported is the real one
+        folder = next(iter(payloads)).parent
+        raise no_space_error(exc, folder, sum(map(payload_bytes, payloads.values()))) \
+            from None
     finally:
-        for temp in temps.values():
-            with contextlib.suppress(FileNotFoundError):
-                temp.unlink()
+        _clean_up(temps, made)
+
+
+def _clean_up(temps: dict[Path, Path], made: list[Path]) -> None:
+    """Remove temporary files, then the folders a failed write created (if still empty)."""
+    for temp in temps.values():
+        with contextlib.suppress(FileNotFoundError):
+            temp.unlink()
+    for folder in reversed(made):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
+
+
+def _make_folder(folder: Path) -> list[Path]:
+    """Create ``folder`` and missing parents; the ones created, outermost first."""
+    missing = [p for p in (folder, *folder.parents) if not p.exists()][::-1]
+    folder.mkdir(parents=True, exist_ok=True)
+    return missing
+
+
+def _no_space(exc: BaseException) -> str | None:
+    """Why ``exc`` means no room to write (None: some other error). OpenEXR reports a
+    failed write as a RuntimeError with the system's message, so its text is checked too."""
+    reason = NO_SPACE.get(getattr(exc, "errno", None))
+    if reason is None and ("No space left" in str(exc) or "File too large" in str(exc)):
+        reason = NO_SPACE[errno.ENOSPC if "No space" in str(exc) else errno.EFBIG]
+    return reason
+
+
+def no_space_error(exc: BaseException, folder: Path, need: int) -> OutputSpaceError:
+    """The one message for a write that ran out of room in ``folder``."""
+    probe = next((p for p in (folder, *folder.parents) if p.exists()), folder)
+    try:
+        free = _human(shutil.disk_usage(probe).free)
+    except OSError:
+        free = "unknown"
+    err = OutputSpaceError(
+        f"Cannot write the bake to {folder}: {_no_space(exc)} (the files need up to "
+        f"{_human(need)}, {free} free). Free some space or choose another output "
+        "folder; nothing was written.")
+    err.errno = getattr(exc, "errno", None) or errno.ENOSPC
+    return err
+
+
+def _human(n: float) -> str:
+    """A byte count as KiB below 1 MiB, else MiB (the message's units)."""
+    return f"{n / 2**10:.0f} KiB" if n < 2**20 else f"{n / 2**20:.1f} MiB"
 
 
 def json_safe(x):

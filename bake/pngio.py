@@ -41,10 +41,15 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", crc)
 
 
+ROWS_PER_BLOCK = 256  # rows quantised / compressed at a time: memory stays O(width)
+
+
 def encode_png(pixels: np.ndarray, srgb: bool = False, level: int = 6) -> bytes:
     """PNG bytes of a (H, W[, C]) uint8/uint16 array, row 0 = bottom of the image.
 
-    ``srgb`` adds an sRGB chunk (the values are sRGB-encoded colour).
+    ``srgb`` adds an sRGB chunk (the values are sRGB-encoded colour). Rows are
+    filtered and compressed a block at a time, so an 8192² image needs no
+    full-size copy besides ``pixels``.
     """
     a = np.asarray(pixels)
     if a.ndim == 2:
@@ -53,10 +58,23 @@ def encode_png(pixels: np.ndarray, srgb: bool = False, level: int = 6) -> bytes:
         raise ValueError(f"need (H, W, 1..4) uint8/uint16 pixels, got {a.dtype} {a.shape}")
     h, w, c = a.shape
     bits = 8 * a.dtype.itemsize
-    rows = np.ascontiguousarray(a[::-1]).astype(">u2" if bits == 16 else np.uint8)
-    raw = rows.reshape(h, w * c).view(np.uint8)  # (h, w*c*bytes), big-endian samples
-    scan = np.concatenate([np.zeros((h, 1), np.uint8), raw], axis=1)  # filter 0 per row
     header = struct.pack(">IIBBBBB", w, h, bits, _COLOR_TYPE[c], 0, 0, 0)
     colour = _chunk(b"sRGB", b"\x00") if srgb else b""
+    idat = _compress_rows(a[::-1], bits, level)  # PNG stores the top row first
     return (b"\x89PNG\r\n\x1a\n" + _chunk(b"IHDR", header) + colour
-            + _chunk(b"IDAT", zlib.compress(scan.tobytes(), level)) + _chunk(b"IEND", b""))
+            + _chunk(b"IDAT", idat) + _chunk(b"IEND", b""))
+
+
+def _compress_rows(top_first: np.ndarray, bits: int, level: int) -> bytes:
+    """zlib stream of filter-0 scanlines (big-endian samples), a block of rows at a time."""
+    h, w, c = top_first.shape
+    z = zlib.compressobj(level)
+    parts = []
+    for r0 in range(0, h, ROWS_PER_BLOCK):  # a loop over row blocks
+        rows = np.ascontiguousarray(top_first[r0:r0 + ROWS_PER_BLOCK],
+                                    dtype=">u2" if bits == 16 else np.uint8)
+        scan = np.zeros((len(rows), 1 + rows[0].nbytes), np.uint8)  # column 0: filter 0
+        scan[:, 1:] = rows.reshape(len(rows), -1).view(np.uint8)
+        parts.append(z.compress(scan))
+    parts.append(z.flush())
+    return b"".join(parts)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -253,7 +254,10 @@ def test_memory_estimate_refuses_a_bake_too_large_for_this_machine(scene, tmp_pa
     assert need > jobs.available_memory()
     with pytest.raises(jobs.BakeInputError, match="GiB"):
         jobs.TextureBakeJob(_request(obj, tmp_path, resolution=65536))
-    assert jobs.memory_estimate(8192, 3) < jobs.MEMORY_SHARE * jobs.available_memory()
+    # 8192² RGB fits this 24 GB machine when it is otherwise idle (the check itself uses
+    # what is free now, so compare with physical memory, not with today's load)
+    physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    assert jobs.memory_estimate(8192, 3) < jobs.MEMORY_SHARE * physical
 
 
 def test_pack_option_packs_the_baked_images(scene, tmp_path):

@@ -1,0 +1,112 @@
+"""Memory (issue #6 §3): a bake too large for this machine is refused up front, before any
+work, with the estimate and what to do; the estimate is honest (at least the measured peak
+of a real bake above Blender's own, and not wildly more). The 8192² measurement itself is
+bench/bench_memory.py (speed and size are measured in bench/, not in tests)."""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+from test_safety_disk import _gradient_blend
+
+from affine_bake import jobs, oracle
+
+# Linux keeps the parent's resident size as a child's starting peak (fork copies the
+# page counts, exec records the old high-water mark), so the bake runs as the child of a
+# small launcher and the launcher reports that grandchild's ru_maxrss
+_LAUNCHER = """import os, sys
+pid = os.fork()
+if pid == 0:
+    os.execv(sys.executable, [sys.executable, "-m", "affine_bake", *sys.argv[1:]])
+_, status, usage = os.wait4(pid, 0)
+print(usage.ru_maxrss)
+sys.exit(os.waitstatus_to_exitcode(status))
+"""
+
+
+def _peak_rss(args: list[str], cwd) -> tuple[int, int]:
+    """(exit code, peak resident bytes) of one CLI run in its own small-parented process."""
+    proc = subprocess.run([sys.executable, "-c", _LAUNCHER, *args], cwd=cwd,
+                          stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    return proc.returncode, int(proc.stdout.split()[-1]) * 1024
+
+
+def _too_big(channels: int, **kw) -> int:
+    """A size whose estimate exceeds this machine's available memory."""
+    per_texel = jobs.memory_estimate(1024, channels, **kw) / 1024**2
+    return 2 ** math.ceil(math.log2(math.sqrt(jobs.available_memory() / per_texel)) + 1)
+
+
+def test_too_large_a_bake_is_refused_before_any_work(scene, tmp_path):
+    name = _gradient_blend(tmp_path / "s.blend")
+    n = _too_big(3)
+    out = tmp_path / "out"
+    with pytest.raises(jobs.BakeInputError) as info:
+        jobs.TextureBakeJob(jobs.BakeRequest(object_name=name, resolution=n,
+                                             out_dir=str(out)))
+    message = str(info.value)
+    need = jobs.memory_estimate(n, 3) / 2**30
+    assert f"{n}²" in message and f"{need:.1f} GiB" in message
+    assert "available" in message and "smaller resolution" in message
+    fits = int(re.search(r"at most (\d+)²", message).group(1))
+    assert fits < n and jobs.memory_estimate(fits, 3) <= (
+        jobs.MEMORY_SHARE * jobs.available_memory())
+    assert not out.exists()
+
+
+def test_cli_refuses_an_impossible_size_with_exit_2(tmp_path):
+    if jobs.memory_estimate(16384, 3) <= jobs.MEMORY_SHARE * jobs.available_memory():
+        pytest.skip("this machine has the memory for a 16384² bake")
+    blend = tmp_path / "s.blend"
+    name = _gradient_blend(blend)
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "affine_bake", "bake", str(blend), "--object",
+                           name, "--resolution", "16384", "--out", str(out)], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2, proc.stderr[-1500:]
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "16384²" in errors[0] and "GiB" in errors[0]
+    assert "refining" not in proc.stderr and "Traceback" not in proc.stderr
+    assert not out.exists()
+
+
+def test_mc_samples_count_in_the_estimate(scene, tmp_path):
+    """Monte Carlo holds every sample before reducing: many samples per texel at a size the
+    certified bake can do is refused."""
+    name = _gradient_blend(tmp_path / "s.blend")
+    n = 2048
+    if jobs.memory_estimate(n, 3) > jobs.MEMORY_SHARE * jobs.available_memory():
+        pytest.skip("not enough free memory for the comparison")
+    samples = 4 * _too_big(3, samples=1) ** 2 // n**2
+    jobs.TextureBakeJob(jobs.BakeRequest(object_name=name, resolution=n))  # accepted
+    with pytest.raises(jobs.BakeInputError, match="GiB"):
+        jobs.TextureBakeJob(jobs.BakeRequest(object_name=name, resolution=n, method="mc",
+                                             samples=samples))
+
+
+@pytest.mark.parametrize("n", [1024])
+def test_estimate_is_at_least_the_measured_peak(tmp_path, n):
+    """A real CLI bake's peak resident memory above a 16² bake's (Python, bpy, the file)
+    stays within the estimate, and the estimate is not more than 4x the measurement."""
+    blend = tmp_path / "s.blend"
+    name = _gradient_blend(blend)
+    oracle.reset_scene()
+    common = ["bake", str(blend), "--object", name, "--quiet", "--margin", "16"]
+    rc0, base = _peak_rss([*common, "--resolution", "16", "--out", str(tmp_path / "a")],
+                          tmp_path)
+    rc1, peak = _peak_rss([*common, "--resolution", str(n), "--out", str(tmp_path / "b")],
+                          tmp_path)
+    assert rc0 == 0 and rc1 == 0
+    estimate = jobs.memory_estimate(n, 3)
+    assert peak - base <= estimate, (peak - base, estimate)
+    assert estimate <= 4 * (peak - base), (peak - base, estimate)
+
+
+def test_available_memory_is_plausible():
+    physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    assert 0 < jobs.available_memory() <= physical
