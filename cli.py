@@ -77,7 +77,8 @@ def _add_lightfield_parser(sub) -> None:
     lf.add_argument("--material", help="material to bake (default: the active one)")
     lf.add_argument("--uv-map", help="UV map of the textures (default: the active one)")
     lf.add_argument("--name", default="lightfield", help="file-name stem (default lightfield)")
-    lf.add_argument("--half", action="store_true", help="float16 texture EXR")
+    lf.add_argument("--half", action="store_true",
+                    help="store views and bounds as float16 (memory and files)")
     lf.add_argument("--out", required=True, help="output folder")
     only = lf.add_mutually_exclusive_group()
     only.add_argument("--views-only", action="store_true",

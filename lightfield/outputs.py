@@ -5,7 +5,8 @@ For a light field named NAME in OUT_DIR:
 * NAME.exr — multi-part EXR, one part per view named `Cam{index:03d}` (grid index, row-major
   from the top row), channels R, G, B (float32, or half with `half=True`) and A (coverage);
   row 0 of the file is the top of the texture (v = 1).
-* NAME.bounds.exr — multi-part, same part names, channels lo.R … hi.B (float32, outward).
+* NAME.bounds.exr — multi-part, same part names, channels lo.R … hi.B (float32, outward;
+  half with `half=True`, also rounded outward).
 * NAME_png/texture_Cam000.png … — 8-bit sRGB PNG per view.
 * parameters.cfg — the HCI 4D light-field benchmark's [intrinsics] / [extrinsics] / [meta].
 * NAME.stats.json — views, view_dependent_fraction, area_samples, regular_samples, …
@@ -27,33 +28,48 @@ def part_name(view: int) -> str:
     return f"Cam{view:03d}"
 
 
+def _plane(arr: np.ndarray, view: int, channel: int, dtype) -> np.ndarray:
+    """One channel of one view as the file stores it (row 0 at the top), contiguous: a view
+    of the planar storage `refine4d` builds (no copy), else a one-view copy."""
+    plane = np.flipud(arr[view, ..., min(channel, arr.shape[-1] - 1)])
+    return np.ascontiguousarray(plane.astype(dtype, copy=False))
+
+
+def _finite(plane: np.ndarray) -> np.ndarray:
+    return np.nan_to_num(plane, nan=0.0) if np.isnan(plane).any() else plane
+
+
 def write_exr_views(path: Path, values: np.ndarray, coverage: np.ndarray,
                     half: bool = False) -> None:
-    """values (views, res, res, C) row 0 at v = 0 → one part per view."""
+    """values (views, res, res, C) row 0 at v = 0 → one part per view. The parts reference
+    the storage (OpenEXR writes them chunk by chunk): memory stays that of `values` when
+    it is planar storage of the file's type, one alpha plane shared by every part."""
     import OpenEXR
 
     dt = np.float16 if half else np.float32
+    alpha = np.ascontiguousarray(np.flipud(coverage).astype(dt))
     parts = []
     for view in range(values.shape[0]):
-        img = np.flipud(np.nan_to_num(values[view], nan=0.0)).astype(dt)
-        ch = {"R": img[..., 0].copy(), "G": img[..., min(1, img.shape[-1] - 1)].copy(),
-              "B": img[..., min(2, img.shape[-1] - 1)].copy(),
-              "A": np.flipud(coverage).astype(dt).copy()}
+        ch = {c: _finite(_plane(values, view, k, dt)) for k, c in enumerate("RGB")}
+        ch["A"] = alpha
         header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
         parts.append(OpenEXR.Part(header, ch, part_name(view)))
     OpenEXR.File(parts).write(str(path))
 
 
 def write_exr_bounds(path: Path, lo: np.ndarray, hi: np.ndarray) -> None:
+    """lo/hi (views, res, res, C) → one part per view, channels lo.R … hi.B (float32, or
+    half when the bounds are float16: `refine4d` rounded them outward)."""
     import OpenEXR
 
     parts = []
     names = "RGB" if lo.shape[-1] == 3 else "Y"
+    dt = np.float16 if lo.dtype == np.float16 else np.float32
     for view in range(lo.shape[0]):
         ch = {}
         for k, n in enumerate(names):
-            ch[f"lo.{n}"] = np.flipud(lo[view, ..., k]).astype(np.float32).copy()
-            ch[f"hi.{n}"] = np.flipud(hi[view, ..., k]).astype(np.float32).copy()
+            ch[f"lo.{n}"] = _plane(lo, view, k, dt)
+            ch[f"hi.{n}"] = _plane(hi, view, k, dt)
         header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
         parts.append(OpenEXR.Part(header, ch, part_name(view)))
     OpenEXR.File(parts).write(str(path))
@@ -82,7 +98,7 @@ def write_pngs(folder: Path, values: np.ndarray, prefix: str = "texture_") -> li
 
     folder.mkdir(parents=True, exist_ok=True)
     names = []
-    for view in range(values.shape[0]):
+    for view in range(values.shape[0]):  # one view in memory at a time
         name = f"{prefix}{part_name(view)}.png"
         Image.fromarray(srgb8(np.flipud(values[view][..., :3]))).save(folder / name)
         names.append(name)

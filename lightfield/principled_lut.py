@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import lut
+
 SIZE = 16
 TABLE_FILE = Path(__file__).with_name("principled_ior_s.npy")
 
@@ -94,78 +96,9 @@ def ior_s_table() -> np.ndarray:
 
 def read_points(rough, mu, z) -> np.ndarray:
     """Cycles' lookup_table_read_3D at points (arrays broadcast)."""
-    tab = ior_s_table()
-    coords = [np.clip(np.asarray(v, dtype=np.float64), 0.0, 1.0) * (SIZE - 1)
-              for v in (rough, mu, z)]
-    coords = np.broadcast_arrays(*coords)
-    idx = [np.minimum(np.floor(c).astype(np.int64), SIZE - 1) for c in coords]
-    nxt = [np.minimum(i + 1, SIZE - 1) for i in idx]
-    t = [c - i for c, i in zip(coords, idx, strict=True)]
-    out = 0.0
-    for cz in (0, 1):
-        kz = nxt[2] if cz else idx[2]
-        wz = t[2] if cz else 1.0 - t[2]
-        for cy in (0, 1):
-            ky = nxt[1] if cy else idx[1]
-            wy = t[1] if cy else 1.0 - t[1]
-            for cx in (0, 1):
-                kx = nxt[0] if cx else idx[0]
-                wx = t[0] if cx else 1.0 - t[0]
-                out = out + wz * wy * wx * tab[kz, ky, kx]
-    return np.asarray(out, dtype=np.float64)
-
-
-def _candidates(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """(N, 2 + m) coordinates per region: its ends and the grid planes k/15 inside, m the
-    most planes any region holds (the rest repeat an end: harmless)."""
-    k0 = np.ceil(np.clip(lo, 0.0, 1.0) * (SIZE - 1) - 1e-12)
-    k1 = np.floor(np.clip(hi, 0.0, 1.0) * (SIZE - 1) + 1e-12)
-    m = int(np.clip(k1 - k0 + 1, 0, SIZE).max()) if lo.size else 0
-    planes = np.clip((k0[:, None] + np.arange(m)[None, :]) / (SIZE - 1), lo[:, None],
-                     hi[:, None])
-    return np.concatenate([lo[:, None], hi[:, None], planes], axis=1)
+    return lut.read(ior_s_table(), [rough, mu, z])
 
 
 def lookup(ar, rough, mu, z):
     """S(rough, mu, z) in arithmetic `ar` (point values, or a rigorous enclosure)."""
-    if ar.name == "point":
-        return read_points(rough, mu, z)
-    bounds = [tuple(np.asarray(b, dtype=np.float64) for b in ar.bounds(v))
-              for v in (rough, mu, z)]
-    n = max(np.size(lo) for lo, _ in bounds)
-    los = [np.broadcast_to(lo, (n,)).copy() for lo, _ in bounds]
-    his = [np.broadcast_to(hi, (n,)).copy() for _, hi in bounds]
-    bad = ~np.all([np.isfinite(a) & np.isfinite(b) for a, b in zip(los, his, strict=True)],
-                  axis=0)
-    for a, b in zip(los, his, strict=True):
-        a[bad], b[bad] = 0.0, 1.0
-    mid = [0.5 * (a + b) for a, b in zip(los, his, strict=True)]
-    half = [0.5 * (b - a) for a, b in zip(los, his, strict=True)]
-    wide = [h > 0 for h in half]
-    # slopes: the secants of the read across the box along each axis (0 on a point axis)
-    slopes = []
-    for k in range(3):
-        a = [m.copy() for m in mid]
-        b = [m.copy() for m in mid]
-        a[k], b[k] = los[k], his[k]
-        diff = read_points(*b) - read_points(*a)
-        slopes.append(np.where(wide[k], diff / np.where(wide[k], 2 * half[k], 1.0), 0.0))
-    # the exact range of read − Σ slope·x over the box (the read saturates its inputs, so
-    # it is multilinear between consecutive grid planes, constant beyond 0 and 1): its
-    # extremes lie on the vertices of the box cut by the grid planes
-    cand = [_candidates(a, b) if np.any(w) else a[:, None]
-            for w, a, b in zip(wide, los, his, strict=True)]
-    cr = cand[0][:, :, None, None]
-    cm = cand[1][:, None, :, None]
-    cz = cand[2][:, None, None, :]
-    vals = read_points(cr, cm, cz)
-    lin = (slopes[0][:, None, None, None] * cr + slopes[1][:, None, None, None] * cm
-           + slopes[2][:, None, None, None] * cz)
-    rem = (vals - lin).reshape(n, -1)
-    rmin, rmax = rem.min(axis=1), rem.max(axis=1)
-    slack = 1e-6 + 1e-7 * (np.abs(rmin) + np.abs(rmax))
-    c0 = np.where(bad, 0.5, 0.5 * (rmin + rmax))
-    radius = np.where(bad, 0.5, 0.5 * (rmax - rmin)) + slack
-    terms = [(np.where(bad, 0.0, s), v) for s, v, w in zip(slopes, (rough, mu, z), wide,
-                                                            strict=True) if np.any(w & ~bad)]
-    return ar.linear(c0, terms, radius)
+    return lut.enclose(ar, ior_s_table(), [rough, mu, z])

@@ -27,7 +27,8 @@ interpolant within the leaf, clipped to the leaf's certified bound), so it costs
 shader evaluations except where the leaf did not converge (stopped at the finest size or
 by the budget: its model may be off by more than the tolerance) or a texel's triangle was
 not paired with its leaf; there a point evaluation is made (counted).
-Output can be float16 (half) and is built one view at a time.
+Output can be float16 (half) and is built one view at a time, into planar per-view
+storage laid out as the EXR parts (no full-grid temporaries, no copies when writing).
 """
 
 from __future__ import annotations
@@ -215,13 +216,55 @@ def _stats(leaves: LightFieldLeaves, grid, area_samples: int, levels: int, wall:
 @dataclass
 class RegularLightField:
     """values/lo/hi: (views, res, res, C) (row 0 at v = 0), coverage (res, res) bool; lo and
-    hi are None for plain point sampling (no bounds)."""
+    hi are None for plain point sampling (no bounds). Texels outside the coverage are 0 in
+    `values`, NaN in the bounds. Built by `regular_steps` as views of planar per-view
+    storage (`_planar`), so the file writers stream each part from it without copies."""
 
     values: np.ndarray
     lo: np.ndarray | None
     hi: np.ndarray | None
     coverage: np.ndarray
     point_samples: int = 0
+
+
+def storage_dtype(half: bool):
+    """The in-memory (and file) type of the views' values: float16 with half, else
+    float32."""
+    return np.float16 if half else np.float32
+
+
+def bound_dtype(dtype) -> type:
+    """The bounds' type for values of `dtype`: float16 for half views (rounded outward, so
+    still bounds: 12 instead of 24 bytes per view-texel), else float32."""
+    return np.float16 if np.dtype(dtype) == np.float16 else np.float32
+
+
+def _planar(views: int, res: int, channels: int, dtype):
+    """(planes, array): storage laid out as the EXR parts are, planes[view, c] one channel
+    with row 0 at the top (v = 1), contiguous, so each file part is written straight from
+    it without a copy; `array` the (views, res, res, C), row 0 at v = 0, view of it.
+    Uninitialised (every view is `_store`d in full), so memory is taken view by view."""
+    planes = np.empty((views, channels, res, res), dtype=dtype)
+    return planes, planes[:, :, ::-1, :].transpose(0, 2, 3, 1)
+
+
+def _store(planes: np.ndarray, view: int, buf: np.ndarray, res: int) -> None:
+    """One view's (res², C) buffer (row 0 at v = 0) into the planar storage."""
+    planes[view] = buf.reshape(res, res, -1)[::-1].transpose(2, 0, 1)
+
+
+def max_bound_halfwidth(lf: RegularLightField) -> float:
+    """The largest half-width of the texel bounds over covered texels, a view at a time
+    (no full-grid float64 temporaries)."""
+    if lf.lo is None or not lf.coverage.any():
+        return 0.0
+    ok = lf.coverage
+    out = 0.0
+    for view in range(lf.lo.shape[0]):
+        half = 0.5 * (lf.hi[view][ok].astype(np.float64) - lf.lo[view][ok])
+        if half.size and np.isfinite(half).any():
+            out = max(out, float(np.nanmax(half)))
+    return out
 
 
 def _texel_ranges(blo: np.ndarray, bhi: np.ndarray, res: int):
@@ -258,13 +301,17 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
     keys = m.region * T + m.tri
     order = np.argsort(keys, kind="stable")
     skeys = keys[order]
-    values = np.full((len(views), res * res, C), np.nan, dtype=dtype)
-    blo_out = np.full((len(views), res * res, C), np.nan, dtype=np.float32)
-    bhi_out = np.full((len(views), res * res, C), np.nan, dtype=np.float32)
+    bt = bound_dtype(dtype)
+    pv_all, values = _planar(len(views), res, C, dtype)
+    plo_all, lo_all = _planar(len(views), res, C, bt)
+    phi_all, hi_all = _planar(len(views), res, C, bt)
     st_all = grid.grid_coords()
     before = sampler.point_samples
     i0, i1 = _texel_ranges(leaves.box_lo[:, :2], leaves.box_hi[:, :2], res)
     for vi, view in enumerate(views):
+        vals = np.zeros((res * res, C), dtype=dtype)  # one view at a time, then stored
+        blo_out = np.full((res * res, C), np.nan, dtype=bt)
+        bhi_out = np.full((res * res, C), np.nan, dtype=bt)
         s, t = st_all[view]
         cand = np.flatnonzero((leaves.box_lo[:, 2] <= s + 1e-9) & (leaves.box_hi[:, 2] >= s - 1e-9)
                               & (leaves.box_lo[:, 3] <= t + 1e-9)
@@ -290,32 +337,33 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
         limit_idx = idx[found & ~conv]  # unconverged leaf: its model may be off; evaluate
         found &= conv
         pair = order[pos[found]]
-        values[vi, idx[found]] = m.value(pair, x[found]).astype(dtype)
-        blo_out[vi, idx[found]] = _down(m.lo[pair])
-        bhi_out[vi, idx[found]] = _up(m.hi[pair])
+        vals[idx[found]] = m.value(pair, x[found]).astype(dtype)
+        blo_out[idx[found]] = _down(m.lo[pair], bt)
+        bhi_out[idx[found]] = _up(m.hi[pair], bt)
         missing = np.concatenate([idx[~found], np.flatnonzero(cover & (leaf_of < 0))])
         missing = missing[~np.isin(missing, limit_idx)]
         if len(limit_idx):
             xl = np.concatenate([uv[limit_idx], np.tile([[s, t]], (len(limit_idx), 1))], axis=1)
-            values[vi, limit_idx] = sampler.points(xl).astype(dtype)
+            vals[limit_idx] = sampler.points(xl).astype(dtype)
             keyl = leaf_of[limit_idx] * T + tri[limit_idx]
             pl = order[np.minimum(np.searchsorted(skeys, keyl), len(skeys) - 1)]
-            blo_out[vi, limit_idx] = _down(m.lo[pl])
-            bhi_out[vi, limit_idx] = _up(m.hi[pl])
+            blo_out[limit_idx] = _down(m.lo[pl], bt)
+            bhi_out[limit_idx] = _up(m.hi[pl], bt)
         if len(missing):
             xm = np.concatenate([uv[missing], np.tile([[s, t]], (len(missing), 1))], axis=1)
             pv = sampler.points(xm)
-            values[vi, missing] = pv.astype(dtype)
+            vals[missing] = pv.astype(dtype)
             lf = leaf_of[missing]
             ok = lf >= 0
-            blo_out[vi, missing] = np.where(ok[:, None], _down(leaves.lo[np.maximum(lf, 0)]),
-                                            _down(pv))
-            bhi_out[vi, missing] = np.where(ok[:, None], _up(leaves.hi[np.maximum(lf, 0)]),
-                                            _up(pv))
+            blo_out[missing] = np.where(ok[:, None], _down(leaves.lo[np.maximum(lf, 0)], bt),
+                                        _down(pv, bt))
+            bhi_out[missing] = np.where(ok[:, None], _up(leaves.hi[np.maximum(lf, 0)], bt),
+                                        _up(pv, bt))
+        _store(pv_all, vi, vals, res)
+        _store(plo_all, vi, blo_out, res)
+        _store(phi_all, vi, bhi_out, res)
         yield (vi + 1) / len(views)
-    shape = (len(views), res, res, C)
-    return RegularLightField(values.reshape(shape), blo_out.reshape(shape),
-                             bhi_out.reshape(shape), cover.reshape(res, res),
+    return RegularLightField(values, lo_all, hi_all, cover.reshape(res, res),
                              sampler.point_samples - before)
 
 
@@ -330,15 +378,17 @@ def sample_regular_steps(sampler: LightFieldSampler, resolution: int, dtype=np.f
     uv = np.stack([(xx + 0.5) / res, (yy + 0.5) / res], axis=1)
     tri, _ = sampler.domain.locate(uv)
     cover = tri >= 0
-    values = np.full((len(views), res * res, sampler.channels), np.nan, dtype=dtype)
+    planes, values = _planar(len(views), res, sampler.channels, dtype)
     st_all = grid.grid_coords()
     before = sampler.point_samples
     for vi, view in enumerate(views):
         x = np.concatenate([uv[cover], np.tile(st_all[view], (int(cover.sum()), 1))], axis=1)
-        values[vi, cover] = sampler.points(x).astype(dtype)
+        vals = np.zeros((res * res, sampler.channels), dtype=dtype)
+        vals[cover] = sampler.points(x).astype(dtype)
+        _store(planes, vi, vals, res)
         yield (vi + 1) / len(views)
-    return RegularLightField(values.reshape(len(views), res, res, -1), None, None,
-                             cover.reshape(res, res), sampler.point_samples - before)
+    return RegularLightField(values, None, None, cover.reshape(res, res),
+                             sampler.point_samples - before)
 
 
 def auto_resolution(leaves: LightFieldLeaves, cap: int = 256, floor: int = 16) -> int:
@@ -355,15 +405,18 @@ def auto_resolution(leaves: LightFieldLeaves, cap: int = 256, floor: int = 16) -
     return int(min(max(2 ** level, floor), cap))
 
 
-def _down(x: np.ndarray) -> np.ndarray:
-    """float64 → float32 rounded toward −inf (bounds stay bounds)."""
-    f = np.asarray(x, dtype=np.float32)
-    return np.where(f.astype(np.float64) > x, np.nextafter(f, np.float32(-np.inf)), f)
+def _down(x: np.ndarray, dtype=np.float32) -> np.ndarray:
+    """float64 → `dtype` rounded toward −inf (bounds stay bounds; beyond half's range
+    the cast gives ±inf, still a bound)."""
+    with np.errstate(over="ignore"):
+        f = np.asarray(x, dtype=dtype)
+    return np.where(f.astype(np.float64) > x, np.nextafter(f, dtype(-np.inf)), f)
 
 
-def _up(x: np.ndarray) -> np.ndarray:
-    f = np.asarray(x, dtype=np.float32)
-    return np.where(f.astype(np.float64) < x, np.nextafter(f, np.float32(np.inf)), f)
+def _up(x: np.ndarray, dtype=np.float32) -> np.ndarray:
+    with np.errstate(over="ignore"):
+        f = np.asarray(x, dtype=dtype)
+    return np.where(f.astype(np.float64) < x, np.nextafter(f, dtype(np.inf)), f)
 
 
 def regular_evaluations(grid, coverage: np.ndarray) -> int:

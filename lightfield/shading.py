@@ -18,15 +18,18 @@ What is modelled (direct light only, as a Cycles bake with only the Direct pass)
   - Glossy BSDF (`ShaderNodeBsdfAnisotropic` in Blender 5): GGX and Beckmann microfacet
     reflection as Cycles' `bsdf_microfacet_eval` for one light: `F · D · G / (4 cos_NI)`
     with α = saturate(roughness)², Smith G = 1/(1 + Λ(I) + Λ(O)), Beckmann Λ by Cycles'
-    rational approximation. Multiscatter GGX is evaluated as single-scatter GGX (Cycles
-    adds energy compensation from lookup tables; warned). Anisotropy needs a linked
+    rational approximation. Multiscatter GGX is single-scatter GGX times Cycles' energy
+    compensation 1 + Fms (1 − E)/E (`ggx_energy`: its E/Ē tables over roughness and
+    N·V, Fss the colour). Anisotropy needs a linked
     tangent in Cycles; an unlinked one is isotropic (as Cycles), a linked one unsupported.
   - Principled BSDF: metallic GGX lobe with F82-tint Fresnel, the dielectric GGX specular
     lobe with Cycles' generalized-Schlick Fresnel (exponent −η: the real Fresnel curve
     remapped to [F0·tint, 1]), IOR Level adjustment, the diffuse base attenuated by
     `1 − max_c albedo_c` (Cycles' `closure_layering_weight`) with Cycles' specular-layer
     albedo estimate mix(F0·tint, 1, S(roughness, N·V, z)) read from its 16³ table
-    (`principled_lut`, recomputed here by quadrature), and the emission. Sheen, Coat,
+    (`principled_lut`, recomputed here by quadrature), and the emission. Multiscatter GGX
+    scales both lobes (and the layering albedo) by Cycles' energy compensation with Fss the
+    F82 average resp. the generalized-Schlick average (`ggx_energy`). Sheen, Coat,
     Transmission, Subsurface, Thin Film, Alpha < 1 and Diffuse Roughness are ignored with
     a warning naming them.
   - Emission, Mix Shader, Add Shader: the spine's functions (radiance adds and mixes).
@@ -49,7 +52,7 @@ from ..shader_nodes import evaluate, ir, registry
 from ..shader_nodes.errors import UnsupportedOptionError
 from ..shader_nodes.evaluate import Closure, Program, Step
 from ..shader_nodes.nodes.inputs import fresnel_dielectric_cos
-from . import principled_lut
+from . import ggx_energy, principled_lut
 
 INV_PI = 1.0 / math.pi
 WEIGHT_CUTOFF = 1e-5  # Cycles' CLOSURE_WEIGHT_CUTOFF
@@ -265,13 +268,34 @@ def generalized_schlick_real(ar: Any, f0: tuple, eta: Any, n: int):
     return fresnel
 
 
+def f82_b(f0: tuple, f82: tuple) -> tuple:
+    """The F82-tint B per channel: F(1/7) = f82 · Schlick(1/7)."""
+    f = 6.0 / 7.0
+    f5 = f ** 5
+    return tuple((c + (1.0 - c) * f5) * (7.0 / (f5 * f)) * (1.0 - t)
+                 for c, t in zip(f0, f82, strict=True))
+
+
+def f82_fss(f0: tuple, b: tuple) -> tuple:
+    """Cycles' `fresnel_f82_Fss`: the cosine-weighted hemispherical mean of the F82 tint
+    Fresnel, mix(F0, 1, 1/21) − B/126."""
+    return tuple(c + (1.0 - c) * (1.0 / 21.0) - bb * (1.0 / 126.0)
+                 for c, bb in zip(f0, b, strict=True))
+
+
+def gen_schlick_fss(ar: Any, f0: tuple, eta: Any) -> tuple:
+    """Cycles' Fss of the generalized Schlick Fresnel with a negative exponent:
+    mix(f0, 1, saturate((Fss_real(η) − F0(η)) / (1 − F0(η))))."""
+    f0_real = F0_from_ior(eta)
+    s = ar.clamp((ggx_energy.fresnel_dielectric_fss(ar, eta) - f0_real) / (1.0 - f0_real),
+                 0.0, 1.0)
+    return tuple(f + (1.0 - f) * s for f in f0)
+
+
 def f82_tint(ar: Any, f0: tuple, f82: tuple):
     """Cycles' F82-tint conductor Fresnel: Schlick(μ) − b μ (1 − μ)⁶ with b chosen so that
     F(1/7) = f82 · Schlick(1/7)."""
-    f = 6.0 / 7.0
-    f5 = f ** 5
-    b = tuple((c + (1.0 - c) * f5) * (7.0 / (f5 * f)) * (1.0 - t)
-              for c, t in zip(f0, f82, strict=True))
+    b = f82_b(f0, f82)
 
     def fresnel(cos_hi: Any) -> tuple:
         mu = ar.clamp(cos_hi, 0.0, 1.0)
@@ -354,6 +378,9 @@ def glossy_bsdf(ar: Any, nd: ir.Node, inp: dict, ctx: Any) -> dict:
     color = inp["Color"]
     if nd.props.get("distribution") == "MULTI_GGX":
         color = tuple(ar.max(c, 0.0) for c in color)
+        # Cycles' constant-Fresnel energy compensation: Fss is the colour
+        comp, _ = ggx_energy.compensation(ar, r, ar.dot(N, V), color)
+        color = tuple(c * k for c, k in zip(color, comp, strict=True))
     parts = []
     for L, E in lights:
         f = microfacet(ar, kind, alpha2, N, Ng, V, L, None, ctx.n)
@@ -395,15 +422,26 @@ def principled_bsdf(ar: Any, nd: ir.Node, inp: dict, ctx: Any) -> dict:
         eta = ar.select(ar.lt(ior, 1.0), 1.0 / eta_adj, eta_adj)
     spec_f0 = tuple(ar.clamp(f0 * t, 0.0, 1.0) for t in tint)  # Cycles saturates f0
     f_spec = generalized_schlick_real(ar, spec_f0, eta, n)
-    f_metal = f82_tint(ar, base_c, tuple(ar.min(t, 1.0) for t in tint))
+    metal_tint = tuple(ar.min(t, 1.0) for t in tint)
+    f_metal = f82_tint(ar, base_c, metal_tint)
     amb = _ambient(ctx)
     one = ar.const(1.0, n)
     w_spec = 1.0 - metallic
+    cos_nv = ar.dot(N, V)
+    # Multiscatter GGX: both lobes scaled by Cycles' energy compensation, the specular
+    # layer's weight (hence its albedo in the layering) included
+    ms_metal = ms_spec = dark = (1.0, 1.0, 1.0)
+    if nd.props.get("distribution", "MULTI_GGX") == "MULTI_GGX":
+        ms_metal, _ = ggx_energy.compensation(ar, r, cos_nv,
+                                              f82_fss(base_c, f82_b(base_c, metal_tint)))
+        ms_spec, e_spec = ggx_energy.compensation(ar, r, cos_nv,
+                                                  gen_schlick_fss(ar, spec_f0, eta))
+        dark = tuple(m * e_spec for m in ms_spec)  # the weight's darkening
     # the diffuse base under the specular layer's albedo as Cycles estimates it:
-    # mix(f0, 1, S(roughness, N·V, z)), S its 16³ lookup table (principled_lut)
+    # weight · mix(f0, 1, S(roughness, N·V, z)), S its 16³ lookup table (principled_lut)
     z = ar.sqrt(abs((eta - 1.0) / (eta + 1.0)))
-    S = principled_lut.lookup(ar, r, ar.dot(N, V), z)
-    albedo = tuple(f + (1.0 - f) * S for f in spec_f0)
+    S = principled_lut.lookup(ar, r, cos_nv, z)
+    albedo = tuple((f + (1.0 - f) * S) * d for f, d in zip(spec_f0, dark, strict=True))
     layer = ar.clamp(1.0 - ar.max(ar.max(albedo[0], albedo[1]), albedo[2]), 0.0, 1.0)
     w_diff = w_spec * layer
     spec_on = ar.ne(eta, 1.0)
@@ -412,11 +450,13 @@ def principled_bsdf(ar: Any, nd: ir.Node, inp: dict, ctx: Any) -> dict:
     for L, E in lights:
         fm = microfacet(ar, "GGX", alpha2, N, Ng, V, L, f_metal, n)
         fs = microfacet(ar, "GGX", alpha2, N, Ng, V, L, f_spec, n)
-        parts.append(tuple((metallic * fm[k] + w_spec * ar.select(spec_on, fs[k], 0.0 * one))
+        parts.append(tuple((metallic * ms_metal[k] * fm[k]
+                            + w_spec * ms_spec[k] * ar.select(spec_on, fs[k], 0.0 * one))
                            * E[k] for k in range(3)))
     if any(amb):
-        fmn = f_metal(ar.dot(N, V))
-        parts.append(tuple((metallic * fmn[k] + w_spec * albedo[k]) * amb[k] for k in range(3)))
+        fmn = f_metal(cos_nv)
+        parts.append(tuple((metallic * ms_metal[k] * fmn[k] + w_spec * albedo[k]) * amb[k]
+                           for k in range(3)))
     em = inp["Emission Color"]
     strength = inp["Emission Strength"]
     parts.append(tuple(em[k] * strength for k in range(3)))
@@ -468,12 +508,6 @@ def shading_warnings(graph: ir.Graph) -> list[str]:
             if ignored:
                 out.append(f"Principled BSDF {node.name!r}: ignored inputs: "
                            + ", ".join(ignored))
-            if node.props.get("distribution") == "MULTI_GGX":
-                out.append(f"Principled BSDF {node.name!r}: Multiscatter GGX is evaluated as "
-                           "single-scatter GGX (no energy compensation)")
-        elif node.type in GLOSSY_TYPES and node.props.get("distribution") == "MULTI_GGX":
-            out.append(f"Glossy BSDF {node.name!r}: Multiscatter GGX is evaluated as "
-                       "single-scatter GGX (no energy compensation)")
         elif node.type == "ShaderNodeBsdfDiffuse":
             v = _const_input(node, "Roughness")
             if isinstance(v, ir.Link) or (v is not None and float(v) > 0.0):

@@ -126,14 +126,67 @@ def principled_dielectric(nt):
     return n
 
 
+def glossy_multi(nt):
+    """Multiscatter GGX (the Glossy default): Cycles' energy compensation, Fss = colour."""
+    n = glossy(nt)
+    n.distribution = "MULTI_GGX"
+    n.inputs["Roughness"].default_value = 0.6
+    return n
+
+
+def principled_multi(nt):
+    """Multiscatter GGX Principled (the default): both lobes and the layering compensated."""
+    n = principled(nt)
+    n.distribution = "MULTI_GGX"
+    n.inputs["Roughness"].default_value = 0.5
+    return n
+
+
+def principled_multi_dielectric(nt):
+    n = principled_dielectric(nt)
+    n.distribution = "MULTI_GGX"
+    n.inputs["Roughness"].default_value = 0.7
+    return n
+
+
+def principled_multi_metal(nt):
+    n = principled_multi(nt)
+    n.inputs["Metallic"].default_value = 1.0
+    n.inputs["Specular Tint"].default_value = (0.9, 0.7, 0.5, 1.0)
+    return n
+
+
 @pytest.mark.parametrize("make, limit", [(diffuse, 1e-5), (glossy, 1e-5), (beckmann, 1e-5),
-                                         (principled, 5e-5), (principled_dielectric, 5e-5)])
+                                         (principled, 5e-5), (principled_dielectric, 5e-5),
+                                         (glossy_multi, 5e-5), (principled_multi, 5e-5),
+                                         (principled_multi_dielectric, 5e-5),
+                                         (principled_multi_metal, 5e-5)])
 def test_views_match_cycles(make, limit):
     sc, obj, mat, grid = _scene(make)
     err, viol, _ = _compare(sc, obj, mat, grid)
     print(f"{make.__name__}: max |ours - Cycles| = {err:.3g}, bound violations = {viol}")
     assert err < limit
     assert viol == 0
+
+
+@pytest.mark.parametrize("make", [glossy_multi, principled_multi])
+def test_multiscatter_bounds_over_all_views_contain_cycles(make):
+    """One 4D box per texel spanning the whole 3 × 3 camera grid: its bound (the energy
+    compensation tables enclosed over the N·V range) holds Cycles' value at every view."""
+    sc, obj, mat, grid = _scene(make)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = sampler4d.LightFieldSampler.from_object(obj, sc, grid=grid)
+    uv = oracle.bake_sample_uvs(RES)
+    n = len(uv)
+    lo4 = np.concatenate([uv - 0.5 / RES, np.zeros((n, 2))], axis=1)
+    hi4 = np.concatenate([uv + 0.5 / RES, np.full((n, 2), float(grid.num_x - 1))], axis=1)
+    lo, hi = s.bounds(lo4, hi4)
+    assert np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))
+    for view in (0, 2, 4, 6, 8):
+        r = cycles_view(sc, obj, mat, grid, view).reshape(-1, 3)
+        slack = 1e-6 * np.maximum(np.abs(r), 1.0)
+        assert np.all(r >= lo - slack) and np.all(r <= hi + slack)
 
 
 def masked(nt):

@@ -1,0 +1,404 @@
+"""Light-field benchmarks (issue #7): memory of the bake and cost against Cycles.
+
+    python bench/bench_lightfield.py memory [--sizes 3x128,5x256,9x256] [--full]
+    python bench/bench_lightfield.py cycles [--grids 9,17] [--res 256] [--repeats 3]
+    python bench/bench_lightfield.py all          # both; bench/out/lightfield_bench.{json,md}
+
+The scene (both): a 2 m plane, mostly Diffuse with a Glossy (GGX, roughness 0.3) patch where
+u, v > 0.75, a Sun of angle 0, a black world, the camera grid at baseline 0.05 around the
+scene camera — the issue's "mostly diffuse material with one glossy region".
+
+**memory**: each size runs in its own subprocess (`child`): the whole light-field job
+(refinement, the regular array, the multi-part EXR, the bounds EXR and the PNGs; no EEVEE
+views) after the peak-RSS mark is reset (/proc/self/clear_refs), so `peak - before` is what
+the bake itself needs. A least-squares fit peak = a + b · (views · res²) over the sizes
+gives bytes per view-texel and the 17 × 17 × 1024² extrapolation; `--full` also measures
+17 × 17 × 1024² itself.
+
+**cycles**: our adaptive bake (LightFieldJob, texture only: evaluations and wall time,
+median of `--repeats`) against Cycles baking the same views: one COMBINED bake per grid
+camera (`view_from='ACTIVE_CAMERA'`, direct light only, 1 spp — deterministic at texel
+centres, so 1 spp already reaches our accuracy; the max |ours − Cycles| over all views is
+reported), each bake timed (sum = the light field, median per view). Evaluations: Cycles
+shades every texel of every view once (views · res² at 1 spp).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "bench" / "out"
+FULL_VIEWS, FULL_RES = 17 * 17, 1024
+
+
+# --------------------------------------------------------------------------- scene
+def build_scene(grid_n: int, baseline: float = 0.05):
+    """The benchmark scene in the current bpy session; returns (scene, obj, mat)."""
+    import bpy
+
+    from affine_bake import oracle
+
+    oracle.reset_scene()
+    sc = bpy.context.scene
+    obj = oracle.add_plane(2.0)
+    obj.name = "LFPlane"
+    mat = bpy.data.materials.new("LF")
+    nt = mat.node_tree
+    nt.nodes.clear()
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    nt.links.new(_masked(nt).outputs[0], out.inputs["Surface"])
+    obj.data.materials.append(mat)
+    bpy.ops.object.light_add(type="SUN", rotation=(0.5, 0.2, 0.0))
+    sun = bpy.context.active_object
+    sun.data.angle, sun.data.energy = 0.0, 3.0
+    bpy.ops.object.camera_add(location=(0.3, -2.0, 1.5), rotation=(0.9, 0.0, 0.1))
+    sc.camera = bpy.context.active_object
+    world = bpy.data.worlds.new("LFWorld")
+    sc.world = world
+    world.color = (0.0, 0.0, 0.0)
+    if world.node_tree is not None:
+        world.node_tree.nodes["Background"].inputs[0].default_value = (0, 0, 0, 1)
+    return sc, obj, mat
+
+
+def _masked(nt):
+    d = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    d.inputs["Color"].default_value = (0.8, 0.6, 0.4, 1.0)
+    g = nt.nodes.new("ShaderNodeBsdfAnisotropic")
+    g.distribution = "GGX"
+    g.inputs["Roughness"].default_value = 0.3
+    g.inputs["Color"].default_value = (0.8, 0.6, 0.4, 1.0)
+    tc = nt.nodes.new("ShaderNodeTexCoord")
+    sep = nt.nodes.new("ShaderNodeSeparateXYZ")
+    nt.links.new(tc.outputs["UV"], sep.inputs[0])
+    gu, gv, mul = (nt.nodes.new("ShaderNodeMath") for _ in range(3))
+    gu.operation = gv.operation = "GREATER_THAN"
+    gu.inputs[1].default_value = gv.inputs[1].default_value = 0.75
+    mul.operation = "MULTIPLY"
+    nt.links.new(sep.outputs[0], gu.inputs[0])
+    nt.links.new(sep.outputs[1], gv.inputs[0])
+    nt.links.new(gu.outputs[0], mul.inputs[0])
+    nt.links.new(gv.outputs[0], mul.inputs[1])
+    mix = nt.nodes.new("ShaderNodeMixShader")
+    nt.links.new(mul.outputs[0], mix.inputs["Fac"])
+    nt.links.new(d.outputs[0], mix.inputs[1])
+    nt.links.new(g.outputs[0], mix.inputs[2])
+    return mix
+
+
+def run_job(obj_name: str, grid_n: int, res: int, out_dir: Path, half: bool = False,
+            tolerance: float = 1e-3) -> tuple[dict, float]:
+    """Our light-field bake, texture only (no EEVEE views): (stats, wall seconds)."""
+    import warnings
+
+    from affine_bake.lightfield_job import LightFieldJob, LightFieldRequest
+
+    req = LightFieldRequest(object_name=obj_name, out_dir=str(out_dir), grid=(grid_n, grid_n),
+                            baseline=0.05, resolution=res, tolerance=tolerance, views=False,
+                            overwrite=True, half=half)
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        job = LightFieldJob(req)
+        job.run()
+    wall = time.perf_counter() - t0
+    return job.result().stats, wall
+
+
+# --------------------------------------------------------------------------- memory
+def _status_kb(key: str) -> int:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(key + ":"):
+            return int(line.split()[1])
+    raise KeyError(key)
+
+
+def child(grid_n: int, res: int, half: bool) -> dict:
+    """One measured bake in this process (called in a subprocess): the job driven in
+    slices, the peak-RSS mark reset at the start and when refinement ends, so the
+    refinement (its peak, the leaves it keeps) and the views' storage + file writing are
+    measured apart."""
+    import warnings
+
+    from affine_bake.lightfield_job import LightFieldJob, LightFieldRequest
+
+    sc, obj, _ = build_scene(grid_n)
+    with tempfile.TemporaryDirectory() as tmp:
+        req = LightFieldRequest(object_name=obj.name, out_dir=str(Path(tmp) / "lf"),
+                                grid=(grid_n, grid_n), baseline=0.05, resolution=res,
+                                tolerance=1e-3, views=False, overwrite=True, half=half)
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            job = LightFieldJob(req)  # validation, the sampler: fixed, not the bake's
+            Path("/proc/self/clear_refs").write_text("5")  # reset the peak-RSS mark
+            before = _status_kb("VmRSS") * 1024
+            switch = None
+            while not job.step(0.1):
+                if switch is None and not job.message.startswith("refining"):
+                    switch = (_status_kb("VmRSS") * 1024, _status_kb("VmHWM") * 1024)
+                    Path("/proc/self/clear_refs").write_text("5")
+        wall = time.perf_counter() - t0
+        peak_store = _status_kb("VmHWM") * 1024
+        stats = job.result().stats
+        exr = (Path(tmp) / "lf" / "lightfield.exr").stat().st_size
+    rss_switch, peak_refine = switch if switch else (before, before)
+    views = grid_n * grid_n
+    return {"grid": grid_n, "res": res, "half": half, "views": views,
+            "view_texels": views * res * res, "rss_before": before,
+            "peak_rss": max(peak_refine, peak_store),
+            "job_bytes": max(peak_refine, peak_store) - before,
+            "refine_peak_bytes": peak_refine - before, "leaves_bytes": rss_switch - before,
+            "store_bytes": peak_store - rss_switch,
+            "wall_s": wall, "exr_bytes": exr,
+            "adaptive_evaluations": stats.get("adaptive_evaluations"),
+            "regular_samples": stats.get("regular_samples")}
+
+
+def measure(grid_n: int, res: int, half: bool = False, timeout: float = 3600) -> dict:
+    """`child` in a fresh subprocess (its own peak RSS)."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), "child", "--grid", str(grid_n),
+           "--res", str(res)] + (["--half"] if half else [])
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
+                          cwd=str(ROOT.parent))
+    if proc.returncode != 0:
+        raise RuntimeError(f"memory child {grid_n}x{grid_n} {res}² failed:\n{proc.stderr[-3000:]}")
+    line = [x for x in proc.stdout.splitlines() if x.startswith("{")][-1]
+    return json.loads(line)
+
+
+def fit(rows: list[dict]) -> dict:
+    """The memory model from measured rows (needs two sizes with the same resolution and
+    different grids, and two with the same grid and different resolutions), extrapolated
+    from the largest row to 17 × 17 × 1024²: job = measured + b · Δview-texels (views'
+    storage and file writing: the marginal bytes per view-texel of the storage phase) +
+    e · Δevaluations (the refinement: marginal bytes per evaluation of its peak) +
+    c · Δtexels per view (one view's transients). Evaluations are extrapolated in
+    proportion to view-texels — pessimistic: the diffuse part costs the same at any size
+    (measured: 98 k at 9 × 9 × 256², 420 k at 17 × 17 × 256²)."""
+    big = max(rows, key=lambda r: r["view_texels"])
+    same_res = [r for r in rows if r["res"] == big["res"] and r["grid"] != big["grid"]]
+    small = min(same_res, key=lambda r: r["view_texels"])
+    dvt = big["view_texels"] - small["view_texels"]
+    b = (big["store_bytes"] - small["store_bytes"]) / dvt
+    e = max((big["refine_peak_bytes"] - small["refine_peak_bytes"])
+            / max(big["adaptive_evaluations"] - small["adaptive_evaluations"], 1), 0.0)
+    same_grid = [r for r in rows if r["grid"] == small["grid"] and r["res"] != small["res"]]
+    c = 0.0
+    if same_grid:
+        o = same_grid[0]
+        c = max(((small["job_bytes"] - b * small["view_texels"])
+                 - (o["job_bytes"] - b * o["view_texels"]))
+                / (small["res"] ** 2 - o["res"] ** 2), 0.0)
+    full_vt = FULL_VIEWS * FULL_RES ** 2
+    evals = big["adaptive_evaluations"] / big["view_texels"] * full_vt
+    job = (big["job_bytes"] + b * (full_vt - big["view_texels"])
+           + e * (evals - big["adaptive_evaluations"]) + c * (FULL_RES ** 2 - big["res"] ** 2))
+    return {"bytes_per_view_texel": b, "transient_bytes_per_texel": c,
+            "refine_bytes_per_evaluation": e, "extrapolated_evaluations": evals,
+            "extrapolated_store_bytes": b * full_vt,
+            "extrapolated_17x17_1024_bytes": job,
+            "extrapolated_17x17_1024_peak_rss": job + max(r["rss_before"] for r in rows)}
+
+
+def mem_available() -> int:
+    for line in Path("/proc/meminfo").read_text().splitlines():
+        if line.startswith("MemAvailable:"):
+            return int(line.split()[1]) * 1024
+    return 0
+
+
+def bench_memory(sizes: list[tuple[int, int]], full: bool, half: bool) -> dict:
+    rows = [measure(g, r, half) for g, r in sizes]
+    out = {"half": half, "rows": rows, "fit": fit(rows), "mem_available": mem_available()}
+    if full:
+        out["full"] = measure(17, 1024, half, timeout=7200)
+    return out
+
+
+# --------------------------------------------------------------------------- cycles
+def cycles_views(sc, obj, mat, grid, res: int) -> tuple[list, list]:
+    """Cycles' ACTIVE_CAMERA COMBINED bake (direct only, 1 spp) of every grid view:
+    (per-view seconds, per-view (res, res, 3) arrays)."""
+    import bpy
+    import numpy as np
+
+    from affine_bake import oracle
+
+    cam = sc.camera
+    saved = cam.location.copy()
+    oracle.setup_cycles(sc, 1)
+    sc.cycles.bake_type = "COMBINED"
+    sc.cycles.max_bounces = 0
+    b = sc.render.bake
+    b.view_from = "ACTIVE_CAMERA"
+    b.use_pass_direct, b.use_pass_indirect, b.use_pass_emit = True, False, True
+    oracle._only_selected(obj)
+    times, images = [], []
+    try:
+        with oracle._bake_target_image(mat, res, res) as image:
+            px = np.empty(res * res * 4, dtype=np.float32)
+            for s, t in grid.grid_coords():
+                cam.location = tuple(grid.position(s, t))
+                t0 = time.perf_counter()
+                bpy.ops.object.bake(type="COMBINED", use_clear=True, margin=0)
+                image.pixels.foreach_get(px)
+                times.append(time.perf_counter() - t0)
+                images.append(px.reshape(res, res, 4)[..., :3].copy())
+    finally:
+        cam.location = saved
+    return times, images
+
+
+def bench_cycles(grid_n: int, res: int, repeats: int) -> dict:
+    import numpy as np
+
+    from affine_bake.lightfield import camera_plane, outputs
+
+    sc, obj, mat = build_scene(grid_n)
+    ours, walls = None, []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeats):
+            ours, wall = run_job(obj.name, grid_n, res, Path(tmp) / "lf")
+            walls.append(wall)
+        parts = outputs.read_exr_views(Path(tmp) / "lf" / "lightfield.exr")
+    grid = camera_plane.grid_from_scene(sc, target=obj, num_x=grid_n, num_y=grid_n,
+                                        baseline=0.05)
+    ctimes, images = cycles_views(sc, obj, mat, grid, res)
+    err = max(float(np.abs(parts[outputs.part_name(v)][..., :3] - images[v]).max())
+              for v in range(grid.views))
+    ours_wall = statistics.median(walls)
+    cyc_total = float(sum(ctimes))
+    cyc_evals = grid.views * res * res
+    return {
+        "grid": grid_n, "views": grid.views, "res": res, "repeats": repeats,
+        "ours_wall_s": ours_wall, "ours_walls": walls,
+        "ours_evaluations": ours["adaptive_evaluations"],
+        "ours_area_samples": ours["area_samples"], "ours_point_samples": ours["point_samples"],
+        "regular_samples": ours["regular_samples"],
+        "certified_max_error": ours.get("certified_max_error"),
+        "cycles_total_s": cyc_total, "cycles_median_view_s": statistics.median(ctimes),
+        "cycles_evaluations": cyc_evals, "max_abs_error_vs_cycles": err,
+        "wall_ratio_cycles_over_ours": cyc_total / ours_wall,
+        "eval_ratio_cycles_over_ours": cyc_evals / ours["adaptive_evaluations"],
+    }
+
+
+# --------------------------------------------------------------------------- report
+def _mb(x: float) -> str:
+    return f"{x / 2 ** 20:,.0f} MB"
+
+
+def _memory_md(mem: dict) -> list[str]:
+    lines = []
+    lines += [f"### Memory of the light-field bake{' (--half)' if mem.get('half') else ''}"
+              " (peak RSS of the job)", "",
+              "| grid | texture | view-texels | evaluations | peak − before | leaves kept "
+              "| storage + writing | peak RSS | wall | EXR |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    rows = mem["rows"] + ([mem["full"]] if mem.get("full") else [])
+    for r in rows:
+        lines.append(f"| {r['grid']}×{r['grid']} | {r['res']}² | {r['view_texels']:,} | "
+                     f"{r['adaptive_evaluations']:,} | {_mb(r['job_bytes'])} | "
+                     f"{_mb(r['leaves_bytes'])} | {_mb(r['store_bytes'])} | "
+                     f"{_mb(r['peak_rss'])} | {r['wall_s']:.1f} s | "
+                     f"{r['exr_bytes'] / 2 ** 20:.1f} MB |")
+    f = mem["fit"]
+    lines += ["", f"Model{' (--half)' if mem.get('half') else ''}: views' storage and "
+              f"file writing {f['bytes_per_view_texel']:.1f} bytes per view-texel, "
+              f"one view's transients {f['transient_bytes_per_texel']:.0f} bytes per "
+              f"texel, refinement {f['refine_bytes_per_evaluation']:.0f} bytes per "
+              f"evaluation; 17 × 17 × 1024² (≤ {f['extrapolated_evaluations']:,.0f} "
+              "evaluations, pessimistic) "
+              f"extrapolates to {_mb(f['extrapolated_17x17_1024_bytes'])} for the job "
+              f"({_mb(f['extrapolated_17x17_1024_peak_rss'])} peak RSS) against "
+              f"{_mb(mem['mem_available'])} available.", ""]
+    return lines
+
+
+def markdown(result: dict) -> str:
+    lines = []
+    for key in ("memory", "memory_half"):
+        if result.get(key):
+            lines += _memory_md(result[key])
+    cyc = result.get("cycles")
+    if cyc:
+        lines += ["### Adaptive light-field bake against Cycles (same views)", "",
+                  "| grid | texture | ours: evaluations | ours: wall | Cycles: evaluations "
+                  "(1 spp) | Cycles: wall (median/view) | evaluations ratio | wall ratio "
+                  "| max \\|ours − Cycles\\| |", "|---|---|---|---|---|---|---|---|---|"]
+        for c in cyc:
+            lines.append(
+                f"| {c['grid']}×{c['grid']} | {c['res']}² | {c['ours_evaluations']:,} | "
+                f"{c['ours_wall_s']:.1f} s | {c['cycles_evaluations']:,} | "
+                f"{c['cycles_total_s']:.1f} s ({c['cycles_median_view_s']:.2f} s) | "
+                f"{c['eval_ratio_cycles_over_ours']:.1f}× | "
+                f"{c['wall_ratio_cycles_over_ours']:.2f}× | "
+                f"{c['max_abs_error_vs_cycles']:.2g} |")
+        lines.append("")
+    lines.append(f"Machine: {platform.machine()}, {os.cpu_count()} cores, "
+                 f"Python {platform.python_version()}; {result.get('date', '')}")
+    return "\n".join(lines) + "\n"
+
+
+def write(result: dict, name: str = "lightfield_bench") -> Path:
+    """Merge `result` into OUT/name.json (a memory run keeps the Cycles section and the
+    other way round; the --half memory model is kept as "memory_half") and write the
+    markdown of everything in it."""
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / f"{name}.json"
+    merged = json.loads(path.read_text()) if path.exists() else {}
+    merged.update(result)
+    result = merged
+    path.write_text(json.dumps(result, indent=2))
+    md = OUT / f"{name}.md"
+    md.write_text(markdown(result))
+    return md
+
+
+def _sizes(text: str) -> list[tuple[int, int]]:
+    return [tuple(int(p) for p in item.split("x")) for item in text.split(",")]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("child")
+    c.add_argument("--grid", type=int, required=True)
+    c.add_argument("--res", type=int, required=True)
+    c.add_argument("--half", action="store_true")
+    for name in ("memory", "cycles", "all"):
+        p = sub.add_parser(name)
+        p.add_argument("--sizes", default="3x128,3x256,9x256")
+        p.add_argument("--full", action="store_true", help="also 17x17 at 1024²")
+        p.add_argument("--half", action="store_true")
+        p.add_argument("--grids", default="9")
+        p.add_argument("--res", type=int, default=256)
+        p.add_argument("--repeats", type=int, default=3)
+    a = ap.parse_args(argv)
+    if a.cmd == "child":
+        print(json.dumps(child(a.grid, a.res, a.half)))
+        return 0
+    result = {"date": time.strftime("%Y-%m-%d %H:%M")}
+    if a.cmd in ("memory", "all"):
+        key = "memory_half" if a.half else "memory"
+        result[key] = bench_memory(_sizes(a.sizes), a.full, a.half)
+    if a.cmd in ("cycles", "all"):
+        result["cycles"] = [bench_cycles(int(g), a.res, a.repeats) for g in a.grids.split(",")]
+    md = write(result)
+    print(md.read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
