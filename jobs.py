@@ -9,7 +9,6 @@ creates image datablocks, so a cancelled or failed bake leaves the scene as it w
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from dataclasses import dataclass, field
@@ -19,8 +18,9 @@ import bpy
 import numpy as np
 
 from . import api
-from .bake import BakeCancelled, BakeJob, BakeSettings
+from .bake import BakeJob, BakeSettings
 from .bake import outputs as bake_outputs
+from .job_base import JobOutcome, SlicedJob, check_out_folder, slot_material
 from .shader_nodes.errors import BakeInputError
 
 PRINCIPLED = "ShaderNodeBsdfPrincipled"
@@ -32,6 +32,8 @@ PBR_INPUTS = {
     "Coat Weight": "coat", "Sheen Weight": "sheen", "Subsurface Weight": "subsurface",
     "IOR": "ior", "Anisotropic": "anisotropic",
 }
+NORMAL_STEM = "normal"  # the Normal input: a tangent-space normal map (Non-Color)
+TANGENT_SUFFIX = "@tangent"  # = shader_nodes.nodes.bump.TANGENT_SUFFIX
 
 __all__ = ["BakeInputError", "BakeRequest", "Outcome", "TextureBakeJob", "pbr_targets"]
 
@@ -55,19 +57,43 @@ class BakeRequest:
     pack: bool = False  # pack the image datablocks into the .blend instead of linking files
 
 
-# Per texel the bake holds value, lower and upper bound per channel plus coverage and error
-# (float64), about twice over while rasterising and writing.
-BYTES_PER_TEXEL_CHANNEL = 3 * 8 * 2
-MEMORY_SHARE = 0.6  # refuse a bake whose texel arrays alone would need more of the RAM
+# Peak memory of a bake above Blender's own, per texel, as measured by bench/bench_memory.py
+# (2048²..8192², docs/stability.md "Memory"): rasterising holds the float64 sums and
+# value, lo, hi (and their outward-widened copies) per channel besides the summed-area
+# layers, coverage and masks: measured 110 B/texel for 1 channel, 248 for 3 (2048²-8192²).
+BYTES_PER_TEXEL = 48
+BYTES_PER_TEXEL_CHANNEL = 72
+BYTES_PER_MC_SAMPLE_CHANNEL = 3 * 8  # MC keeps every sample (chunks, joined, NaN-masked)
+BYTES_KEPT_PER_TEXEL_CHANNEL = 3 * 8  # a finished map held for its image (no out folder)
+MEMORY_SHARE = 0.95  # refuse a bake whose estimate exceeds this share of the free memory
+# (the estimate is itself ~6-9 % over the measured peaks, so this leaves ~10 % spare)
+AUTO_CAP = 4096  # BakeSettings.auto_cap: the size an "auto" bake may reach
 
 
-def memory_estimate(resolution: int | str, channels: int) -> int:
-    """Bytes the texel arrays of a bake at `resolution` need (auto: the 4096 cap)."""
-    n = 4096 if resolution == "auto" else int(resolution)
-    return n * n * (channels * BYTES_PER_TEXEL_CHANNEL + 2 * 8 * 2)
+def memory_estimate(resolution: int | str, channels: int, samples: int = 0,
+                    kept_maps: int = 0) -> int:
+    """Bytes a bake at `resolution` needs at its peak (auto: the cap), above Blender's own.
+
+    `samples` per texel for method mc; `kept_maps` finished maps of a PBR set held in memory
+    until the set is done (only without an output folder: otherwise they are on disk).
+    """
+    n = AUTO_CAP if resolution == "auto" else int(resolution)
+    per_texel = (BYTES_PER_TEXEL + channels * (BYTES_PER_TEXEL_CHANNEL
+                 + samples * BYTES_PER_MC_SAMPLE_CHANNEL + kept_maps
+                 * BYTES_KEPT_PER_TEXEL_CHANNEL))
+    return n * n * per_texel
 
 
 def available_memory() -> int:
+    """Bytes that can be allocated without swapping: Linux's MemAvailable (free memory plus
+    reclaimable cache), else the physical memory."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
     try:
         return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError, AttributeError):
@@ -75,17 +101,10 @@ def available_memory() -> int:
 
 
 @dataclass
-class Outcome:
-    """How a job ended: an error message, or the figures and files of the bake."""
+class Outcome(JobOutcome):
+    """How a job ended: an error message, or the figures and the images of the bake."""
 
-    error: str | None = None
-    summary: str = ""
-    stats: dict = field(default_factory=dict)
     images: dict = field(default_factory=dict)
-
-    @property
-    def stats_json(self) -> str:
-        return json.dumps(bake_outputs.json_safe(self.stats))
 
     @property
     def error_plot_image(self):
@@ -123,6 +142,19 @@ def find_object(name: str) -> bpy.types.Object:
     return obj
 
 
+def bake_material(obj: bpy.types.Object, name: str | None = None) -> bpy.types.Material:
+    """The material to bake on `obj`: `name` from its slots, else the active one (or the first
+    slot's); BakeInputError saying why `obj` cannot be baked, or naming its slots."""
+    from .operators.checks import why_not_bakeable
+
+    reason = why_not_bakeable(obj)
+    if reason:
+        raise BakeInputError(reason)
+    if name is None:
+        return obj.active_material or next(s.material for s in obj.material_slots if s.material)
+    return slot_material(obj, name)
+
+
 def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
     """(map stem, "Node:Input") for every Principled BSDF input that a link drives."""
     if material is None or material.node_tree is None:
@@ -134,58 +166,37 @@ def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
     bsdf = bsdfs[0]
     targets = [(stem, f"{bsdf.name}:{name}") for name, stem in PBR_INPUTS.items()
                if name in bsdf.inputs and bsdf.inputs[name].is_linked]
-    if bsdf.inputs["Normal"].is_linked:
-        raise BakeInputError(
-            f'Principled BSDF "{bsdf.name}" in "{material.name}" has a linked Normal: '
-            "tangent-space normal maps are not supported yet; unlink it to bake the rest")
+    if bsdf.inputs["Normal"].is_linked:  # a tangent-space normal map, as Blender bakes it
+        targets.append((NORMAL_STEM, f"{bsdf.name}:Normal{TANGENT_SUFFIX}"))
     if not targets:
         raise BakeInputError(f'No input of Principled BSDF "{bsdf.name}" is linked: '
                              "there is nothing procedural to bake")
     return targets
 
 
-class TextureBakeJob:
-    """One bake (a map, or every map of a PBR set), driven in time slices or run to the end."""
+class TextureBakeJob(SlicedJob):
+    """One bake (a map, or every map of a PBR set), driven in time slices or run to the end
+    (job_base.SlicedJob: step, run, cancel, result)."""
 
     def __init__(self, request: BakeRequest) -> None:
         self.request = request
         self.obj = find_object(request.object_name)
-        self.material = self._material()
+        self.material = bake_material(self.obj, request.material)
         self.maps = self._map_targets()
         self.samplers = {stem: self._sampler(target) for stem, target in self.maps}
         self._check_memory()
         self._check_out_dir()
-        self.progress, self.message = 0.0, "starting"
         self._index = 0
         self._job: BakeJob | None = None
         self._results: dict = {}
         self._constants: dict = {}
-        self._started = time.perf_counter()
-        self._cancelled = False
-        self._outcome: Outcome | None = None
+        self._begin()
 
     @classmethod
     def from_scene(cls, scene, obj) -> TextureBakeJob:
         return cls(request_from_scene(scene, obj))
 
     # validation ------------------------------------------------------------------
-    def _material(self):
-        from .operators.checks import why_not_bakeable
-
-        reason = why_not_bakeable(self.obj)
-        if reason:
-            raise BakeInputError(reason)
-        name = self.request.material
-        if name is None:
-            return self.obj.active_material
-        mat = bpy.data.materials.get(name)
-        if mat is None or all(slot.material != mat for slot in self.obj.material_slots):
-            raise BakeInputError(f'Object "{self.obj.name}" has no material "{name}" in its '
-                                 "slots: pick one of "
-                                 + ", ".join(s.material.name for s in self.obj.material_slots
-                                             if s.material))
-        return mat
-
     def _map_targets(self) -> list[tuple[str, str]]:
         target = self.request.target
         if target == "pbr":
@@ -198,25 +209,32 @@ class TextureBakeJob:
                            uv_map=self.request.uv_map)
 
     def _check_memory(self) -> None:
+        """Refuse, before any work, a bake whose peak memory would not fit (it would swap
+        or be killed), with the estimate and the largest size that fits."""
+        r = self.request
         channels = max(s.channels for s in self.samplers.values())
-        need = memory_estimate(self.request.resolution, channels)
-        have = available_memory()
-        if need > MEMORY_SHARE * have:
-            raise BakeInputError(
-                f"A {self.request.resolution}² bake needs about {need / 2**30:.1f} GiB for its "
-                f"texel arrays, more than {MEMORY_SHARE:.0%} of this machine's "
-                f"{have / 2**30:.1f} GiB: choose a smaller resolution")
+        kw = {"samples": r.samples if r.method == "mc" else 0,
+              "kept_maps": len(self.maps) - 1 if r.out_dir is None else 0}
+        need, have = memory_estimate(r.resolution, channels, **kw), available_memory()
+        if need <= MEMORY_SHARE * have:
+            return
+        n = AUTO_CAP if r.resolution == "auto" else int(r.resolution)
+        fits = n
+        while fits > 8 and memory_estimate(fits, channels, **kw) > MEMORY_SHARE * have:
+            fits //= 2
+        raise BakeInputError(
+            f"A {n}² bake{' (auto, up to the cap)' if r.resolution == 'auto' else ''} needs "
+            f"about {need / 2**30:.1f} GiB of memory, but only {have / 2**30:.1f} GiB is "
+            f"available: choose a smaller resolution (at most {fits}² fits now), "
+            + ("fewer MC samples, " if r.method == "mc" else "")
+            + "or close other programs")
 
     def _check_out_dir(self) -> None:
         out = self.request.out_dir
         if out is None:
             return
         path = Path(out)
-        if path.exists() and not path.is_dir():
-            raise BakeInputError(f"Output folder {path} is a file: choose a folder")
-        probe = path if path.exists() else next((p for p in path.parents if p.exists()), None)
-        if probe is None or not os.access(probe, os.W_OK):
-            raise BakeInputError(f"Output folder {path} is not writable: choose another one")
+        check_out_folder(path)
         if not self.request.overwrite:
             for stem, _ in self.maps:
                 paths = bake_outputs.output_paths(path, self._file_stem(stem))
@@ -228,47 +246,30 @@ class TextureBakeJob:
     def _file_stem(self, stem: str) -> str:
         return f"{safe_name(self.material.name)}_{stem}"
 
-    # driving ------------------------------------------------------------------------
-    def step(self, budget_s: float = 0.1) -> bool:
-        """Work for about `budget_s` seconds; True once the whole bake is finished."""
-        if self._outcome is not None:
-            return True
-        deadline = time.perf_counter() + budget_s
-        try:
-            while time.perf_counter() < deadline:
-                if self._advance():
-                    self._outcome = self._finish()
-                    return True
-        except (BakeInputError, ValueError, OSError) as exc:
-            self._outcome = Outcome(error=str(exc))
-            return True
-        return False
+    # driving (job_base.SlicedJob calls these) ---------------------------------------
+    def _failure(self, exc: Exception) -> Outcome | None:
+        if isinstance(exc, (BakeInputError, ValueError, OSError)):
+            self._discard_written()
+            return Outcome(error=str(exc))
+        return None
 
-    def run(self, progress=None, cancel=None) -> Outcome:
-        """Run to the end; progress(fraction, message), cancel() -> bool are polled."""
-        while not self.step(0.5):
-            if progress:
-                progress(self.progress, self.message)
-            if cancel and cancel():
-                self.cancel()
-                raise BakeCancelled("bake cancelled: nothing was written")
-        if progress:
-            progress(1.0, "done")
-        return self._outcome
-
-    def result(self) -> Outcome:
-        return self._outcome
-
-    def cancel(self) -> None:
-        """Stop; nothing has been written or created yet, so nothing needs undoing."""
+    def _on_cancel(self) -> None:
+        """No image is created yet: the map in hand stops, and the files of maps already
+        finished (a PBR set writes map by map) are removed again."""
         if self._job is not None:
             self._job.cancel()
-        self._cancelled = True
+        self._discard_written()
+
+    def _discard_written(self) -> None:
+        """Remove the files of the maps this job finished (a failed or cancelled PBR set
+        leaves no part of itself in the output folder)."""
+        for res in self._results.values():
+            for path in res.files.values():
+                Path(path).unlink(missing_ok=True)
+        self._results.clear()
 
     def _advance(self) -> bool:
         """One chunk of work; True when every map is done."""
-        if self._cancelled:
-            raise BakeCancelled("bake cancelled")
         if self._index >= len(self.maps):
             return True
         stem, _ = self.maps[self._index]
@@ -282,7 +283,7 @@ class TextureBakeJob:
         self.progress = (self._index + self._job.fraction) * share
         self.message = f"{stem}: {self._job.message}" if len(self.maps) > 1 else self._job.message
         if not more:
-            self._results[stem] = self._job.result
+            self._results[stem] = _light(self._job.result)
             self._job = None
             self._index += 1
         return self._index >= len(self.maps)
@@ -344,6 +345,15 @@ class TextureBakeJob:
         }
 
 
+def _light(result):
+    """A finished map whose files are written keeps only its stats and paths: its image is
+    loaded from the EXR, so the full-size arrays go (a PBR set then needs one map's memory)."""
+    if result.files.get("texture"):
+        result.value = result.lo = result.hi = result.coverage = result.error = None
+        result.leaves = None
+    return result
+
+
 def _create_image(result, name: str):
     from .bake.blender_images import create_image
 
@@ -362,8 +372,18 @@ def _summary(stats: dict) -> str:
     err_text = f"certified max error {err:.2e}" if err is not None else "no certified bound"
     over = stats.get("pixels_over_tolerance")
     over_text = f", {over} texels over tolerance" if over else ""
+    warn = bake_warnings(stats)
+    warn_text = f". Warning: {warn[0]}" + (f" (+{len(warn) - 1} more in stats.json)"
+                                           if len(warn) > 1 else "") if warn else ""
     return f"Baked {w}x{h} ({stats.get('method')}) in {stats.get('wall_s', 0):.1f} s: " \
-           f"{err_text}{over_text}"
+           f"{err_text}{over_text}{warn_text}"
+
+
+def bake_warnings(stats: dict) -> list[str]:
+    """Every warning of a bake's stats, its own and its PBR maps'."""
+    maps = stats.get("maps") or {}
+    return [*stats.get("warnings", []),
+            *(w for m in maps.values() if isinstance(m, dict) for w in m.get("warnings", []))]
 
 
 def safe_name(name: str, fallback: str = "material") -> str:

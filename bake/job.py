@@ -24,6 +24,7 @@ from .texels import (
     auto_resolution,
     detail_report,
     fill_margin,
+    finer_area_share,
     mc_texels,
     rasterize,
 )
@@ -96,6 +97,14 @@ def _size(resolution) -> tuple[int, int]:
     return int(w), int(h)
 
 
+def _texel_level(size: tuple[int, int]) -> tuple[int, int] | None:
+    """Per-axis level from which a dyadic box lies in one texel; None unless both sizes
+    are powers of two (other texels cut boxes)."""
+    if any(n & (n - 1) for n in size):
+        return None
+    return (int(size[0]).bit_length() - 1, int(size[1]).bit_length() - 1)
+
+
 def _log2_ceil(n: int) -> int:
     return max(0, math.ceil(math.log2(max(n, 1))))
 
@@ -112,6 +121,7 @@ class BakeJob:
         self.sampler = sampler
         self.settings = settings or BakeSettings(**kw)
         self.settings.check()
+        _set_bump_texel(sampler, self.settings)
         self.paths = self._paths()
         if self.paths:
             outputs.refuse_existing(self.paths, self.settings.overwrite)
@@ -201,7 +211,8 @@ class BakeJob:
             if auto else self._levels(int(max(scale))))
         ref = Refiner(self.sampler, s.tolerance, s.method, max_level, s.start_level,
                       scale, s.chunk, s.max_regions, detect_edges=not auto,
-                      edge_level=edge_level, simplify=s.simplify)
+                      edge_level=edge_level, simplify=s.simplify,
+                      texel_level=None if auto else _texel_level(_size(s.resolution)))
         share = REFINE_SHARE * (0.8 if auto else 1.0)
         yield from self._drive(ref, 0.0, share, "refining")
         leaves = ref.leaves()
@@ -227,7 +238,7 @@ class BakeJob:
         ref = Refiner(self.sampler, s.tolerance, s.method, level, s.start_level,
                       (float(self._auto_n),) * 2, s.chunk, room, detect_edges=True,
                       roots=(leaves.box_lo[edge], leaves.box_hi[edge], leaves.level[edge]),
-                      simplify=s.simplify)
+                      simplify=s.simplify, texel_level=_texel_level((self._auto_n,) * 2))
         yield from self._drive(ref, start, REFINE_SHARE, "refining island edges")
         self._count(ref, counters)
         return Leaves.concat([leaves.take(~edge), ref.leaves()])
@@ -251,8 +262,10 @@ class BakeJob:
             extra["detail"] = detail_report(leaves)
             return _size(s.resolution)
         n = self._auto_n
-        extra["auto"] = {"rule": "coarsest power of two whose texels nest in resolved leaves",
-                         "cap": s.auto_cap, "floor": s.auto_floor, "chosen": n}
+        extra["auto"] = {"rule": "coarsest power of two whose texels nest in resolved "
+                                 "leaves, except within a texel of an unresolved leaf",
+                         "cap": s.auto_cap, "floor": s.auto_floor, "chosen": n,
+                         "finer_area_share": finer_area_share(leaves, n)}
         return n, n
 
     def _mc_size(self) -> tuple[int, int]:
@@ -296,6 +309,7 @@ class BakeJob:
             "colorspace": "srgb" if self._srgb() else "linear",
             "area_samples_per_texel": counters["area_samples"] / (size[0] * size[1]),
             "files": {k: str(p) for k, p in self.paths.items()}, **extra,
+            "warnings": _sampler_warnings(self.sampler, size),
         }
         return BakeResult(value, tx.lo, tx.hi, tx.coverage, error, size, stats,
                           dict(stats["files"]), leaves)
@@ -319,6 +333,26 @@ class BakeJob:
             p["preview"]: outputs.png_bytes(outputs.preview(r.value), srgb),
             p["stats"]: outputs.json_safe(r.stats),
         })
+
+
+def _sampler_warnings(sampler, size) -> list[str]:
+    """Warnings about the target itself (a tangent-space normal past Cycles' specular
+    limit: shader_nodes.nodes.bump.tilt_warnings); none for samplers without a graph."""
+    if getattr(sampler, "graph", None) is None or getattr(sampler, "domain", None) is None:
+        return []
+    from ..shader_nodes.nodes.bump import tilt_warnings
+
+    return tilt_warnings(sampler, tuple(size))
+
+
+def _set_bump_texel(sampler, s: BakeSettings) -> None:
+    """Bump nodes differentiate the height over one texel, as Cycles' bake does; an auto
+    bake uses the finest texel it may choose (1 / cap), the limit of finer bakes."""
+    domain = getattr(sampler, "domain", None)
+    if domain is None or not hasattr(domain, "bump_texel"):
+        return
+    w, h = (s.auto_cap, s.auto_cap) if s.resolution == "auto" else _size(s.resolution)
+    domain.bump_texel = (1.0 / w, 1.0 / h)
 
 
 def default_name(sampler) -> str:

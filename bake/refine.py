@@ -24,7 +24,10 @@ coefficients of the two input noise symbols, summed over channels); and
 optionally ``sampler.uv_island_bboxes() -> (I, 4)`` or ``sampler.uv_bbox() ->
 (umin, vmin, umax, vmax)`` to restrict the roots; optionally ``sampler.bounds(...,
 tape=parent_tapes, return_tape=True) -> (..., tapes)`` (tape simplification: each
-region's tape is handed to its two children; tapes need ``take`` and ``concat``).
+region's tape is handed to its two children; tapes need ``take`` and ``concat``);
+optionally ``sampler.bounds(..., return_mean=True) -> (lo, hi[, w], mean_lo, mean_hi)``:
+a box nested in one texel only needs its mean within tolerance (the texel's mean is the
+area-weighted mean of its leaves' means), so it converges on that bound (flag MEAN).
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ EDGE = 2  # a corner of the box is off every face (island edge): refined to max 
 LIMIT = 4  # kept because both axes reached the maximum level
 BUDGET = 8  # kept because the evaluation budget was spent
 FORCED = 16  # an ancestor was within tolerance and split only for the edge test
+MEAN = 32  # nested in one texel: lo/hi bound the box's mean only (sampler.bounds return_mean)
 
 EDGE_INSET = 1e-6  # corner probes sit this fraction of the box edge inside the box
 
@@ -133,23 +137,29 @@ def _cell_range(a: float, b: float, n: int) -> tuple[int, int]:
 
 
 # sampler adaptors -----------------------------------------------------------
-def supports_axis_weights(sampler) -> bool:
-    """True when ``sampler.bounds`` declares a ``return_axis_weights`` parameter."""
+def _bounds_takes(sampler, *names: str) -> bool:
+    """True when ``sampler.bounds`` declares all these keyword parameters."""
     try:
         params = inspect.signature(sampler.bounds).parameters
     except (TypeError, ValueError):
         return False
-    return "return_axis_weights" in params
+    return all(n in params for n in names)
+
+
+def supports_axis_weights(sampler) -> bool:
+    """True when ``sampler.bounds`` declares a ``return_axis_weights`` parameter."""
+    return _bounds_takes(sampler, "return_axis_weights")
 
 
 def supports_tapes(sampler) -> bool:
     """True when ``sampler.bounds`` takes ``tape`` / ``return_tape`` (tape simplification:
     a box's evaluation is simplified by what was decided over its parent)."""
-    try:
-        params = inspect.signature(sampler.bounds).parameters
-    except (TypeError, ValueError):
-        return False
-    return "tape" in params and "return_tape" in params
+    return _bounds_takes(sampler, "tape", "return_tape")
+
+
+def supports_mean(sampler) -> bool:
+    """True when ``sampler.bounds`` can also return bounds on each box's mean."""
+    return _bounds_takes(sampler, "return_mean")
 
 
 def _as_2d(x: np.ndarray, n: int) -> np.ndarray:
@@ -157,20 +167,23 @@ def _as_2d(x: np.ndarray, n: int) -> np.ndarray:
 
 
 def evaluate_bounds(sampler, lo: np.ndarray, hi: np.ndarray, method: str, weights: bool,
-                    tape=None, want_tape: bool = False):
-    """(blo, bhi, w, tape) for the boxes; w is None when the sampler gives no axis weights
-    (or returns None, as api.Sampler does for "ia"); tape is the boxes' own tape (for
-    their children) when ``want_tape``, else None. ``tape``: the parents' tape rows."""
+                    tape=None, want_tape: bool = False, mean: bool = False):
+    """(blo, bhi, w, tape, mean) for the boxes; w is None when the sampler gives no axis
+    weights (or returns None, as api.Sampler does for "ia"); tape is the boxes' own tape
+    (for their children) when ``want_tape``, else None; mean is (mean_lo, mean_hi) when
+    ``mean``, else None. ``tape``: the parents' tape rows."""
     n = len(lo)
     kw = {"tape": tape, "return_tape": True} if want_tape else {}
     if weights:
-        out = sampler.bounds(lo, hi, method=method, return_axis_weights=True, **kw)
-        blo, bhi, w = out[:3]
-        w = None if w is None else np.asarray(w, dtype=np.float64).reshape(n, 2)
-    else:
-        out = sampler.bounds(lo, hi, method=method, **kw)
-        (blo, bhi), w = out[:2], None
-    return _as_2d(blo, n), _as_2d(bhi, n), w, (out[-1] if want_tape else None)
+        kw["return_axis_weights"] = True
+    if mean:
+        kw["return_mean"] = True
+    out = list(sampler.bounds(lo, hi, method=method, **kw))
+    blo, bhi = _as_2d(out.pop(0), n), _as_2d(out.pop(0), n)
+    w = out.pop(0) if weights else None
+    w = None if w is None else np.asarray(w, dtype=np.float64).reshape(n, 2)
+    means = (_as_2d(out.pop(0), n), _as_2d(out.pop(0), n)) if mean else None
+    return blo, bhi, w, (out.pop(0) if want_tape else None), means
 
 
 def corner_cover(sampler, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -276,7 +289,9 @@ class Refiner:
     region evaluations (beyond it, regions become leaves). ``roots`` (lo, hi,
     level) replaces the grid cells over the islands' bounding boxes.
     ``probe_axes``: without sampler axis weights, estimate them from 4 points per
-    split region (steers the split only).
+    split region (steers the split only). ``texel_level`` (2,): the per-axis level
+    from which a box lies inside one texel (power-of-two sizes); such boxes converge
+    when the bound on their mean is within tolerance (when the sampler gives it).
     """
 
     sampler: object
@@ -292,11 +307,13 @@ class Refiner:
     edge_level: int | None = None
     probe_axes: bool = True  # estimate axis weights from points when the sampler has none
     simplify: bool = True  # pass each region's tape to its children (when supported)
+    texel_level: tuple[int, int] | None = None
     stats: RefineStats = field(default_factory=RefineStats)
 
     def __post_init__(self) -> None:
         self._weights = supports_axis_weights(self.sampler)
         self._tapes = self.simplify and supports_tapes(self.sampler)
+        self._means = self.texel_level is not None and supports_mean(self.sampler)
         self._split_tapes: list = []
         self._leaves: list[tuple] = []
         self._split: list[tuple] = []
@@ -349,14 +366,25 @@ class Refiner:
     def _classify(self, lo, hi, level, forced, tape=None) -> None:
         if not len(lo):
             return
-        blo, bhi, w, tape = evaluate_bounds(self.sampler, lo, hi, self.method, self._weights,
-                                            tape, self._tapes)
+        nested = (np.all(level >= np.asarray(self.texel_level), axis=1) if self._means
+                  else np.zeros(len(lo), dtype=bool))
+        blo, bhi, w, tape, means = evaluate_bounds(self.sampler, lo, hi, self.method,
+                                                   self._weights, tape, self._tapes,
+                                                   nested.any())
         self.stats.area_samples += len(lo)
         area = np.prod(hi - lo, axis=1)
         empty = np.isnan(blo).any(axis=1) | np.isnan(bhi).any(axis=1)
         self._settle(float(area[empty].sum()), dropped=True)
         half = 0.5 * (bhi - blo)
         ok = ~empty & (half <= self.tolerance).all(axis=1)
+        by_mean = np.zeros(len(lo), dtype=bool)
+        if means is not None:  # a nested box needs only its mean within tolerance
+            mhalf = 0.5 * (means[1] - means[0])
+            by_mean = nested & ~empty & ~ok & (mhalf <= self.tolerance).all(axis=1)
+            blo, bhi = (np.where(by_mean[:, None], m, b) for m, b in zip(means, (blo, bhi),
+                                                                         strict=True))
+            half = np.where(by_mean[:, None], mhalf, half)
+            ok |= by_mean
         can_tol = (level < self.max_level).any(axis=1)
         cover = self._cover(lo, hi, ok | (~empty & ~can_tol))
         edge = cover < 1.0
@@ -364,7 +392,7 @@ class Refiner:
         done_ok = ok & (~edge | ~can_edge)
         leaf = ~empty & (done_ok | (~ok & ~can_tol))
         flags = (ok * CONVERGED | edge * EDGE | (~ok & ~can_tol) * LIMIT
-                 | forced * FORCED).astype(np.uint8)
+                 | forced * FORCED | by_mean * MEAN).astype(np.uint8)
         chunk = _Chunk(lo, hi, level, blo, bhi, flags, cover)
         self._keep_leaves(chunk.take(leaf))
         split = ~empty & ~leaf

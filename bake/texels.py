@@ -5,7 +5,10 @@ its footprint and its bound the area-weighted bound, averaged over the covered
 part only; coverage is the covered fraction of the texel. Since each leaf's
 bound contains the shader over the leaf, the texel bound contains the mean of
 the shader over the covered part of the texel (see docs/baking.md for the
-island-edge caveat).
+island-edge caveat). Each texel sums over its own leaves only, so an unbounded
+leaf makes only its texels' bounds infinite; where the midpoint is not a float32
+number the value takes each leaf's bound point nearest 0 (Cycles bakes 0 for a
+non-finite sample), so the texture is always finite.
 
 Arrays are row-major with row 0 at v = 0 (as oracle.py and Blender's pixels).
 """
@@ -21,7 +24,6 @@ import numpy as np
 from .refine import BUDGET, CONVERGED, EDGE, FORCED, LIMIT, Leaves
 
 COVERED_MIN = 1e-9  # coverage below this counts as no coverage (float noise)
-SUM_SLACK = 1e-12  # relative outward widening for the summation's rounding
 
 
 @dataclass
@@ -44,77 +46,128 @@ class Texels:
 
 
 # rasterisation ----------------------------------------------------------------
-def _axis_runs(a: np.ndarray, b: np.ndarray, n: int):
-    """Texel runs [i0, i1] and end corrections for the 1-D overlap of [a, b] in texels.
+PAIR_CHUNK = 1 << 21  # (leaf, texel) overlaps per accumulation pass (memory ~ 100 B each)
+_U = 2.0**-53  # float64 unit roundoff
+FLT_MAX = float(np.finfo(np.float32).max)  # texture values are stored as float32
 
-    overlap(i) = run(i0..i1)(i) - fa * delta(i0) - fb * delta(i1).
-    """
+
+def _axis_spans(a: np.ndarray, b: np.ndarray, n: int):
+    """Clipped [a, b] (texel units) and the first and last texel it overlaps."""
     a = np.clip(a, 0.0, n)
     b = np.clip(b, a, n)
     i0 = np.clip(np.floor(a), 0, n - 1).astype(np.int64)
     i1 = np.clip(np.ceil(b) - 1, i0, n - 1).astype(np.int64)
-    return i0, i1, a - i0, (i1 + 1) - b
+    return a, b, i0, i1
 
 
-def _deposits(leaves: Leaves, width: int, height: int):
-    """Flat indices into a (4, H+1, W+1) stack and per-deposit area weights.
+def _overlaps(leaves: Leaves, width: int, height: int, chunk: int = PAIR_CHUNK):
+    """Chunks of (leaf, texel, area): each leaf's overlap area (in texels, times its
+    cover) with each texel it meets. Leaves go in order of their first row, so a chunk's
+    texels span few rows; a leaf larger than a chunk is split across chunks."""
+    ax, bx, x0, x1 = _axis_spans(leaves.box_lo[:, 0] * width, leaves.box_hi[:, 0] * width,
+                                 width)
+    ay, by, y0, y1 = _axis_spans(leaves.box_lo[:, 1] * height,
+                                 leaves.box_hi[:, 1] * height, height)
+    nx = x1 - x0 + 1
+    order = np.argsort(y0, kind="stable")
+    end = np.cumsum((nx * (y1 - y0 + 1))[order])
+    start = end - (nx * (y1 - y0 + 1))[order]
+    total = int(end[-1]) if len(end) else 0
+    for p0 in range(0, total, chunk):  # a loop over chunks of overlaps
+        p1 = min(p0 + chunk, total)
+        ids = np.arange(np.searchsorted(end, p0, "right"), np.searchsorted(start, p1, "left"))
+        rep = np.repeat(ids, np.minimum(end[ids], p1) - np.maximum(start[ids], p0))
+        k = np.arange(p0, p1) - start[rep]
+        leaf = order[rep]
+        i = x0[leaf] + k % nx[leaf]
+        j = y0[leaf] + k // nx[leaf]
+        ox = np.minimum(bx[leaf], i + 1) - np.maximum(ax[leaf], i)
+        oy = np.minimum(by[leaf], j + 1) - np.maximum(ay[leaf], j)
+        area = ox * oy * leaves.cover[leaf]
+        keep = area > 0.0  # no 0 * inf
+        yield leaf[keep], (j * width + i)[keep], area[keep]
 
-    Layers: 0 summed-area box (cumsum both axes), 1 row runs (cumsum along u),
-    2 column runs (cumsum along v), 3 single texels. Each leaf's overlap area
-    with texel (j, i) is ox(i) * oy(j), expanded into 16 deposits.
-    """
-    x0, x1, fa, fb = _axis_runs(leaves.box_lo[:, 0] * width, leaves.box_hi[:, 0] * width, width)
-    y0, y1, fc, fd = _axis_runs(leaves.box_lo[:, 1] * height, leaves.box_hi[:, 1] * height,
-                                height)
-    one = np.ones_like(fa)
-    terms = [  # (layer, row, col, weight)
-        (0, y0, x0, one), (0, y0, x1 + 1, -one), (0, y1 + 1, x0, -one), (0, y1 + 1, x1 + 1, one),
-        (1, y0, x0, -fc), (1, y0, x1 + 1, fc), (1, y1, x0, -fd), (1, y1, x1 + 1, fd),
-        (2, y0, x0, -fa), (2, y1 + 1, x0, fa), (2, y0, x1, -fb), (2, y1 + 1, x1, fb),
-        (3, y0, x0, fa * fc), (3, y0, x1, fb * fc), (3, y1, x0, fa * fd), (3, y1, x1, fb * fd),
-    ]
-    stride = (height + 1) * (width + 1)
-    index = np.concatenate([k * stride + r * (width + 1) + c for k, r, c, _ in terms])
-    weight = np.concatenate([w for *_, w in terms])
-    return index, weight
+
+def _finite_abs(x: np.ndarray) -> np.ndarray:
+    return np.where(np.isfinite(x), np.abs(x), 0.0)
 
 
-def _integrate(index, weight, density, width: int, height: int) -> np.ndarray:
-    """(H, W) integral over each texel of the piecewise-constant leaf density."""
-    size = 4 * (height + 1) * (width + 1)
-    reps = len(index) // max(len(density), 1)
-    acc = np.bincount(index, weights=weight * np.tile(density, reps), minlength=size)
-    acc = acc.reshape(4, height + 1, width + 1)
-    out = np.cumsum(np.cumsum(acc[0], axis=0), axis=1)
-    out += np.cumsum(acc[1], axis=1) + np.cumsum(acc[2], axis=0) + acc[3]
-    return out[:height, :width]
+def _leaf_mid(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Each leaf's value for the texture: the bound's midpoint, or where that is not a
+    float32 number the point of the bound nearest 0 (Cycles bakes 0 for non-finite)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        mid = 0.5 * lo + 0.5 * hi
+    bad = ~(np.abs(mid) <= FLT_MAX)
+    return np.where(bad, np.clip(0.0, lo, hi), mid)
+
+
+def _sums(leaves: Leaves, width: int, height: int, with_mid: bool) -> dict:
+    """Per-texel sums over the overlapping leaves only: area, count, sum of leaf |bound|,
+    and per channel the area-weighted lo, hi, |bound| (and midpoint when ``with_mid``)."""
+    size, c = width * height, leaves.lo.shape[1]
+    lo, hi = leaves.lo, leaves.hi
+    mag = np.maximum(_finite_abs(lo), _finite_abs(hi))
+    per_leaf = {"lo": lo, "hi": hi, "mag": mag}
+    if with_mid:
+        per_leaf["mid"] = _leaf_mid(lo, hi)
+    out = {k: np.zeros((size, c)) for k in per_leaf}
+    out.update(area=np.zeros(size), count=np.zeros(size), mag_any=np.zeros(size))
+    mag_any = mag.max(axis=1) if c else np.zeros(len(lo))
+    passes = 0
+    with np.errstate(invalid="ignore", over="ignore"):
+        for leaf, texel, area in _overlaps(leaves, width, height):
+            passes += 1
+            t0, t1 = (int(texel.min()), int(texel.max()) + 1) if len(texel) else (0, 0)
+            t, sl = texel - t0, slice(t0, t1)
+            out["area"][sl] += np.bincount(t, area, t1 - t0)
+            out["count"][sl] += np.bincount(t, None, t1 - t0)
+            out["mag_any"][sl] += np.bincount(t, mag_any[leaf], t1 - t0)
+            for key, values in per_leaf.items():
+                for ch in range(c):  # a loop over channels
+                    out[key][sl, ch] += np.bincount(t, area * values[leaf, ch], t1 - t0)
+    out["count"] += passes  # one more rounding per pass
+    return out
+
+
+def _texel_bounds(s: dict, width: int, height: int):
+    """Texel lo/hi = area-weighted mean of leaf bounds, widened by a rigorous bound on the
+    rounding of the sums and of the overlap areas, relative to the texel's own leaves."""
+    area, n = s["area"][:, None], s["count"][:, None]
+    safe = np.where(area > COVERED_MIN, area, 1.0)
+    delta = 2.0**-51 * max(width, height)  # overlap-area error per leaf (coordinate ulps)
+    with np.errstate(invalid="ignore", over="ignore"):
+        mean_mag = s["mag"] / safe
+        slack = ((2 * n + 8) * _U * s["mag"]
+                 + 2 * delta * (s["mag_any"][:, None] + n * mean_mag)) / safe
+        lo = s["lo"] / safe - slack
+        hi = s["hi"] / safe + slack
+        lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
+        bad = ~(hi - lo >= 0.0)  # NaN from inf - inf, or inf == inf: unbounded
+    lo[bad], hi[bad] = -np.inf, np.inf
+    return lo, hi, safe
 
 
 def rasterize(leaves: Leaves, width: int, height: int) -> Texels:
-    """Area-weighted texels from leaves, without a Python loop over leaves."""
+    """Area-weighted texels from leaves, without a Python loop over leaves.
+
+    Each texel sums over the leaves that overlap it only (a scatter-add of overlap
+    areas), so an unbounded or huge leaf affects its own texels and no others."""
     channels = leaves.lo.shape[1]
-    index, weight = _deposits(leaves, width, height)
-    cover = leaves.cover
-    weight_sum = _integrate(index, weight, cover, width, height)
-    covered = weight_sum > COVERED_MIN
-    safe = np.where(covered, weight_sum, 1.0)
-    lo = np.empty((height, width, channels))
-    hi = np.empty((height, width, channels))
-    for c in range(channels):  # a loop over channels
-        lo[..., c] = _integrate(index, weight, cover * leaves.lo[:, c], width, height) / safe
-        hi[..., c] = _integrate(index, weight, cover * leaves.hi[:, c], width, height) / safe
-    lo, hi = _widen(lo, hi)
-    lo[~covered] = np.nan
-    hi[~covered] = np.nan
-    value = 0.5 * (lo + hi)
-    return Texels(value, lo, hi, np.where(covered, np.clip(weight_sum, 0.0, 1.0), 0.0))
-
-
-def _widen(lo: np.ndarray, hi: np.ndarray):
-    """Outward slack for the rounding of the sums, and lo <= hi after cancellation."""
-    slack = SUM_SLACK * (1.0 + np.maximum(np.abs(lo), np.abs(hi)))
-    lo, hi = lo - slack, hi + slack
-    return np.minimum(lo, hi), np.maximum(lo, hi)
+    bounded = np.isfinite(leaves.lo).all() and np.isfinite(leaves.hi).all()
+    small = bounded and float(np.abs(np.concatenate([leaves.lo, leaves.hi])).max(initial=0)
+                              ) <= FLT_MAX
+    s = _sums(leaves, width, height, with_mid=not small)
+    lo, hi, safe = _texel_bounds(s, width, height)
+    with np.errstate(invalid="ignore", over="ignore"):
+        value = 0.5 * lo + 0.5 * hi
+        if not small:
+            fallback = ~(np.abs(value) <= FLT_MAX)
+            value = np.where(fallback, np.clip(s["mid"] / safe, -FLT_MAX, FLT_MAX), value)
+    covered = s["area"] > COVERED_MIN
+    shape = (height, width, channels)
+    lo[~covered], hi[~covered], value[~covered] = np.nan, np.nan, np.nan
+    coverage = np.where(covered, np.clip(s["area"], 0.0, 1.0), 0.0).reshape(height, width)
+    return Texels(value.reshape(shape), lo.reshape(shape), hi.reshape(shape), coverage)
 
 
 # resolution ----------------------------------------------------------------------
@@ -125,16 +178,51 @@ def resolved_leaves(leaves: Leaves) -> np.ndarray:
 
 
 def auto_resolution(leaves: Leaves, cap: int = 4096, floor: int = 16) -> int:
-    """The coarsest power-of-two size whose texels nest inside resolved leaves.
+    """The coarsest power-of-two size whose texels nest inside resolved leaves, except
+    beside unresolved ones.
 
     A texel nested in a leaf whose bound is within tolerance is within tolerance
     of the shader at every point of the texel, so the texture reproduces the
-    shader to the tolerance; leaves at edges, at the maximum level or stopped by
-    the budget do not drive the size. Clamped to [floor, cap].
+    shader to the tolerance there. Leaves that never converged (a discontinuity,
+    detail beyond the maximum level, the budget) do not drive the size, and nor do
+    the slivers that converge beside them, ever finer while the jump is chased
+    down: a texel within one texel of an unresolved leaf cannot reproduce the
+    shader pointwise at any size (its mean is certified like any other; the share
+    is `finer_area_share`). Clamped to [floor, cap].
     """
+    resolved = resolved_leaves(leaves)
+    level = leaves.level.max(axis=1)
+    n = int(floor)
+    while n < cap:
+        fine = resolved & (2.0**level > n)
+        if not fine.any() or _beside_unresolved(leaves, ~resolved, fine, n).all():
+            return n
+        n *= 2
+    return int(cap)
+
+
+def _beside_unresolved(leaves: Leaves, unresolved: np.ndarray, fine: np.ndarray,
+                       n: int) -> np.ndarray:
+    """(F,) bool: whether each fine leaf's centre texel (n × n) lies within one texel of
+    an unresolved leaf's box."""
+    grid = np.zeros((n + 1, n + 1), dtype=np.int64)
+    lo = np.clip(np.floor(leaves.box_lo[unresolved] * n).astype(np.int64) - 1, 0, n)
+    hi = np.clip(np.ceil(leaves.box_hi[unresolved] * n).astype(np.int64) + 1, 0, n)
+    for (x, y), sign in (((lo[:, 0], lo[:, 1]), 1), ((hi[:, 0], lo[:, 1]), -1),
+                         ((lo[:, 0], hi[:, 1]), -1), ((hi[:, 0], hi[:, 1]), 1)):
+        np.add.at(grid, (y, x), sign)
+    marked = grid.cumsum(axis=0).cumsum(axis=1)[:n, :n] > 0
+    centre = 0.5 * (leaves.box_lo[fine] + leaves.box_hi[fine])
+    ix = np.clip((centre * n).astype(np.int64), 0, n - 1)
+    return marked[ix[:, 1], ix[:, 0]]
+
+
+def finer_area_share(leaves: Leaves, n: int) -> float:
+    """Share of the resolved UV area in leaves smaller than an n × n texel."""
     mask = resolved_leaves(leaves)
-    level = int(leaves.level[mask].max()) if mask.any() else 0
-    return int(min(max(2**level, floor), cap))
+    area = leaves.area[mask]
+    finer = 2.0 ** leaves.level[mask].max(axis=1) > n
+    return float(area[finer].sum() / area.sum()) if area.size else 0.0
 
 
 def detail_report(leaves: Leaves, tiles: int = 8) -> dict:
@@ -183,22 +271,31 @@ def fill_margin(value: np.ndarray, covered: np.ndarray, margin: int):
 
     Each round, every empty texel next to filled ones takes the mean of its
     filled 8-neighbours (extension from the nearest island texels). Returns
-    (value with the margin filled, filled mask); texels farther out are 0.
+    (value with the margin filled, filled mask); texels farther out are 0. Only
+    each round's frontier is gathered, so the cost follows the islands' outline,
+    not the texture's area.
     """
+    h, w = covered.shape
     out = np.where(covered[..., None], value, 0.0)
     filled = covered.copy()
     for _ in range(max(int(margin), 0)):
-        acc = np.zeros_like(out)
-        count = np.zeros(filled.shape)
+        near = np.zeros_like(filled)
         for dy, dx in _NEIGHBOURS:
-            f = _shifted(filled, dy, dx, False)
-            acc += np.where(f[..., None], _shifted(out, dy, dx, 0.0), 0.0)
-            count += f
-        grow = ~filled & (count > 0)
-        if not grow.any():
+            near |= _shifted(filled, dy, dx, False)
+        ys, xs = np.nonzero(near & ~filled)
+        if not len(ys):
             break
-        out[grow] = acc[grow] / count[grow][:, None]
-        filled |= grow
+        acc = np.zeros((len(ys), out.shape[-1]))
+        count = np.zeros(len(ys))
+        for dy, dx in _NEIGHBOURS:
+            y, x = ys + dy, xs + dx
+            inside = (y >= 0) & (y < h) & (x >= 0) & (x < w)
+            y, x = np.clip(y, 0, h - 1), np.clip(x, 0, w - 1)
+            f = inside & filled[y, x]
+            acc += np.where(f[:, None], out[y, x], 0.0)
+            count += f
+        out[ys, xs] = acc / count[:, None]
+        filled[ys, xs] = True
     return out, filled
 
 

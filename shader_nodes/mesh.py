@@ -49,6 +49,8 @@ class MeshData:
     object_info: dict[str, Any] = field(default_factory=dict)
     name: str = ""
     orco: np.ndarray | None = None  # (V, 3) undeformed positions for generated coords
+    # {uv map: (L, 4)} MikkTSpace tangent (object space) and bitangent sign per corner
+    tangents: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def _normalized(v: np.ndarray) -> np.ndarray:
@@ -80,6 +82,15 @@ def corner_attributes(data: MeshData) -> dict[str, np.ndarray]:
         attrs[f"uv:{name}"] = uvw
     for name, rgba in data.colors.items():
         attrs[f"color:{name}"] = rgba[loops]
+    # Object-space normal the tangent frame uses: the corner normals on smooth triangles
+    # (Cycles' unnormalised interpolation), the true normal taken to object space (M^T Ng)
+    # on flat ones (Cycles' normal map: object_inverse_normal_transform).
+    n_obj = data.corner_normal[loops]
+    attrs["N_object"] = np.where(data.smooth[:, None, None], n_obj,
+                                 (ng @ m3)[:, None, :])
+    for name, tan in data.tangents.items():
+        attrs[f"tangent:{name}"] = tan[loops][..., :3]
+        attrs[f"tangent_sign:{name}"] = tan[loops][..., 3:4]
     return attrs
 
 
@@ -214,7 +225,8 @@ class MeshDomain:
 
     def box_inside(self, tri: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """(P,) True where the whole box [lo, hi] lies inside domain triangle ``tri`` (all
-        four corners on the inner side of every edge, with a relative margin)."""
+        four corners on the inner side of every edge or on it: a box along an island's
+        border is inside; rounding can let a corner poke out by ~1e-16 of the edge)."""
         lo = np.asarray(lo, dtype=np.float64).reshape(-1, 2)
         hi = np.asarray(hi, dtype=np.float64).reshape(-1, 2)
         if not len(tri):
@@ -229,9 +241,70 @@ class MeshDomain:
             side_c = edge[:, 0] * (c[:, 1] - a[:, 1]) - edge[:, 1] * (c[:, 0] - a[:, 0])
             rel = corners - a[:, None, :]
             side = edge[:, None, 0] * rel[..., 1] - edge[:, None, 1] * rel[..., 0]
-            tol = 1e-12 * (np.abs(side_c) + 1.0)
-            out &= np.all(side * np.sign(side_c)[:, None] > tol[:, None], axis=1)
+            out &= np.all(side * np.sign(side_c)[:, None] >= 0.0, axis=1)
         return out
+
+    def clip_moments(self, tri: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+        """Area and centroid of each polygon B ∩ T (box [lo, hi], domain triangle
+        ``tri``), with rigorous bounds on their floating-point error: (area, area_err,
+        centroid (P, 2), centroid_err (P, 2)); the errors are inf where not bounded.
+
+        Sutherland–Hodgman in the box-centred frame (mid = fl(lo/2 + hi/2), W the box
+        half-width), vectorised over all pairs with at most ``_CLIP_MAX`` vertices.
+        Error argument (eps = 2^-53): shifting the corners into the frame moves each by
+        <= eps W (box) and <= eps S (triangle, S its largest |coordinate|), so the sets
+        shifted differ from the exact ones within those bands of their boundaries. Each
+        clip evaluates an edge function with error <= 5 eps |n|_1 (X + S) (X <= 2W bounds
+        the polygon), so a vertex is classified as by a line within 8 eps (X + S) of
+        the true one, and an intersection point x = a + s (b - a) (s from the computed
+        values; the edge function is affine, so it is within that distance of the line,
+        plus the rounding of s and of x) within h = 32 eps (X + S): the computed
+        polygon differs from the exact clip only inside the h-band of that edge's line,
+        of area <= 2h (D + 4h) within the box (D <= 3W its diagonal). The shoelace area
+        and moment sums over <= 8 vertices round by <= 256 eps X^2 and 512 eps X^3; a
+        moment also changes by <= X per unit of area moved. The centroid's error follows
+        from |M/A - M'/A'| <= (|M - M'| + |M'/A'| |A - A'|) / (A' - |A - A'|)."""
+        eps = 2.0**-53
+        lo = np.asarray(lo, dtype=np.float64).reshape(-1, 2)
+        hi = np.asarray(hi, dtype=np.float64).reshape(-1, 2)
+        n = len(tri)
+        mid = 0.5 * lo + 0.5 * hi
+        blo, bhi = lo - mid, hi - mid
+        w = np.maximum(np.abs(blo), np.abs(bhi)).max(axis=1)
+        p = self.uv[tri] - mid[:, None, :]
+        s = np.abs(p).max(axis=(1, 2))
+        e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+        cw = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
+        p[cw] = p[cw][:, [0, 2, 1]]  # counter-clockwise, so inside is on the left
+        poly = np.zeros((n, _CLIP_MAX, 2))
+        poly[:, :4] = np.stack([blo, np.stack([bhi[:, 0], blo[:, 1]], 1), bhi,
+                                np.stack([blo[:, 0], bhi[:, 1]], 1)], axis=1)
+        count, over = np.full(n, 4), np.zeros(n, dtype=bool)
+        for i in range(3):
+            a, b = p[:, i], p[:, (i + 1) % 3]
+            poly, count = _clip_half_plane(poly, count, a, np.stack(
+                [a[:, 1] - b[:, 1], b[:, 0] - a[:, 0]], axis=1))
+            over |= count > _CLIP_MAX
+            count = np.minimum(count, _CLIP_MAX)
+        x = 2.0 * w
+        h = 32.0 * eps * (x + s)
+        ok = ~over & (h <= 0.25 * w)
+        dt, db, d = eps * s, eps * w, 3.0 * w
+        moved = (3.0 * 2.0 * h * (d + 4.0 * h) + 3.0 * (2.0 * dt * (d + 2.0 * dt)
+                 + 4.0 * dt * dt) + 16.0 * db * w + 16.0 * db * db)
+        area, mu, mv = _shoelace(poly, count)
+        area_err = np.where(ok, moved + 256.0 * eps * x * x, np.inf) * (1.0 + 1e-6)
+        m_err = (moved * x + 512.0 * eps * x**3) * (1.0 + 1e-6)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            den = area - area_err
+            cent_rel = np.stack([mu, mv], axis=1) / area[:, None]
+            cent = mid + cent_rel
+            cent_err = ((m_err[:, None] + np.abs(cent_rel) * area_err[:, None])
+                        / den[:, None] + 4.0 * eps * (np.abs(mid) + np.abs(cent_rel)))
+        good = (ok & (den > 0))[:, None] & np.isfinite(cent_err)
+        cent = np.where(np.isfinite(cent), cent, mid)  # an empty polygon: any point
+        cent_err = np.where(good, cent_err, np.inf)
+        return np.maximum(area, 0.0), area_err, cent, cent_err
 
     def island_labels(self) -> np.ndarray:
         """(T,) island label per domain triangle: connected components of triangles
@@ -307,6 +380,10 @@ class MeshDomain:
         providers["Ng"] = lambda: tuple(ar.const(ng[:, k], n) for k in range(3))
         providers["I"] = providers["N"]  # bake view: from above the surface, along N
         providers["uv"] = providers[f"uv:{self.data.render_uv}"]
+        for kind in ("tangent", "tangent_sign"):  # render map (Normal Map), bake map
+            for alias, uv_name in (("", self.data.render_uv), ("_bake", self.data.bake_uv)):
+                if f"{kind}:{uv_name}" in providers:
+                    providers[kind + alias] = providers[f"{kind}:{uv_name}"]
         info = dict(self.data.object_info)
         info.update(object_info or {})
         m = self.data.matrix_world
@@ -314,7 +391,42 @@ class MeshDomain:
         info.setdefault("matrix_world_inv", np.linalg.inv(m))
         bary = lambda: self._bary_forms(ar, tri, u, v)  # noqa: E731
         providers["barycentric"] = bary
+        providers["bump_offsets"] = lambda: (
+            lambda fw: self._bump_offsets(ar, tri, u, v, fw, object_info))
         return Context(n, providers, info)
+
+    # Texel size (1/W, 1/H) of the bake whose ray differentials a Bump node uses.
+    bump_texel: tuple[float, float] = (1.0 / 1024, 1.0 / 1024)
+
+    def _bump_offsets(self, ar: Any, tri: np.ndarray, u: Any, v: Any, fw: float,
+                      object_info: dict[str, Any] | None) -> tuple:
+        """(ctx_dx, ctx_dy, dPdx, dPdy) as Cycles' bake sets up a Bump node's offsets.
+
+        Blender's bake gives half-texel barycentric differentials (bake.cc
+        bake_differentials: du_dx = 0.5 du/dx); Cycles keeps only the compact dP =
+        (|dPdx| + |dPdy|) / 2 (init_from_bake.h) and rebuilds dPdx, dPdy from it along
+        make_orthonormals(Ng), and the barycentric differentials from those
+        (differential_dudv_compact). So every offset point is the surface point
+        P + fw dPdx (dPdy): positions, object coordinates and every interpolated attribute
+        (UV, generated, normals) are read there."""
+        tw, th = self.bump_texel
+        pos = self.attributes["P"]
+        dpdx = 0.5 * tw * pos.cu[tri]
+        dpdy = 0.5 * th * pos.cv[tri]
+        compact = 0.5 * (np.linalg.norm(dpdx, axis=1) + np.linalg.norm(dpdy, axis=1))
+        a, b = _orthonormals(self.attributes["Ng"].c0[tri])
+        dx, dy = a * compact[:, None], b * compact[:, None]
+        minv = np.linalg.inv(self.data.matrix_world)[:3, :3]
+        centre = self.context(ar, tri, u, v, object_info)
+        out = []
+        for d in (dx, dy):
+            du, dv = _solve_in_plane(pos.cu[tri], pos.cv[tri], fw * d)
+            ctx = self.context(ar, tri, u + du, v + dv, object_info)
+            dp, dobj = fw * d, fw * d @ minv.T
+            ctx.providers["P"] = _shifted(centre, "P", dp)
+            ctx.providers["object"] = _shifted(centre, "object", dobj)
+            out.append(ctx)
+        return out[0], out[1], dx, dy
 
     def _bary_forms(self, ar: Any, tri: np.ndarray, u: Any, v: Any) -> tuple:
         (a0, au, av), (b0, bu, bv) = self._bary
@@ -323,11 +435,77 @@ class MeshDomain:
         return (1.0 - l1 - l2, l1, l2)
 
 
+_CLIP_MAX = 8  # a box clipped by a triangle's 3 edges has at most 7 vertices
+
+
+def _clip_half_plane(poly: np.ndarray, count: np.ndarray, a: np.ndarray,
+                     nrm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One Sutherland–Hodgman step for every row: keep nrm . (x - a) >= 0 of the polygon
+    poly[:count] (P, K, 2); returns the clipped polygons and their vertex counts (a
+    count above K means the row overflowed; its vertices are then incomplete)."""
+    rows, k = poly.shape[:2]
+    j = np.arange(k)[None, :]
+    valid = j < count[:, None]
+    nxt = np.where(j + 1 < count[:, None], j + 1, 0)
+    q = np.take_along_axis(poly, np.repeat(nxt[..., None], 2, axis=2), axis=1)
+    rel = poly - a[:, None, :]
+    d = nrm[:, None, 0] * rel[..., 0] + nrm[:, None, 1] * rel[..., 1]
+    dq = np.take_along_axis(d, nxt, axis=1)
+    keep, keep_q = d >= 0.0, dq >= 0.0
+    cross = valid & (keep != keep_q)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.clip(np.where(cross, d / (d - dq), 0.0), 0.0, 1.0)
+    meet = poly + t[..., None] * (q - poly)
+    pts = np.stack([poly, meet], axis=2).reshape(rows, 2 * k, 2)
+    emit = np.stack([valid & keep, cross], axis=2).reshape(rows, 2 * k)
+    pos = np.cumsum(emit, axis=1) - 1
+    r, c = np.nonzero(emit & (pos < k))
+    out = np.zeros_like(poly)
+    out[r, pos[r, c]] = pts[r, c]
+    return out, emit.sum(axis=1)
+
+
+def _shoelace(poly: np.ndarray, count: np.ndarray):
+    """(area, first moments about the origin in u and v) of each polygon poly[:count]."""
+    k = poly.shape[1]
+    j = np.arange(k)[None, :]
+    valid = j < count[:, None]
+    nxt = np.where(j + 1 < count[:, None], j + 1, 0)
+    q = np.take_along_axis(poly, np.repeat(nxt[..., None], 2, axis=2), axis=1)
+    x, y, qx, qy = poly[..., 0], poly[..., 1], q[..., 0], q[..., 1]
+    cr = np.where(valid, x * qy - qx * y, 0.0)
+    return (0.5 * cr.sum(axis=1), ((x + qx) * cr).sum(axis=1) / 6.0,
+            ((y + qy) * cr).sum(axis=1) / 6.0)
+
+
 def _attribute_provider(ar: Any, lin: _Linear, tri: np.ndarray, u: Any, v: Any):
     def build() -> tuple:
         return tuple(ar.linear(lin.c0[tri, k], [(lin.cu[tri, k], u), (lin.cv[tri, k], v)],
                                lin.radius[tri, k]) for k in range(lin.c0.shape[1]))
     return build
+
+
+def _solve_in_plane(pu: np.ndarray, pv: np.ndarray, d: np.ndarray):
+    """(du, dv) per row with pu du + pv dv = d, for d in the plane of pu, pv."""
+    a, b, c = (pu * pu).sum(1), (pu * pv).sum(1), (pv * pv).sum(1)
+    r1, r2 = (pu * d).sum(1), (pv * d).sum(1)
+    det = a * c - b * b
+    det = np.where(det == 0.0, 1.0, det)
+    return (c * r1 - b * r2) / det, (a * r2 - b * r1) / det
+
+
+def _shifted(ctx: Context, name: str, delta: np.ndarray):
+    return lambda: tuple(x + delta[:, k] for k, x in enumerate(ctx.attr(name)))
+
+
+def _orthonormals(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cycles make_orthonormals per row: a = normalize((1,1,1) x n) (or (-1,1,1) x n when
+    all components are equal), b = n x a."""
+    x, y, z = n[:, 0], n[:, 1], n[:, 2]
+    same = (x == y) & (x == z)
+    a = np.stack([z - y, np.where(same, x + z, x - z), np.where(same, -y - x, y - x)], 1)
+    a = a / np.linalg.norm(a, axis=1, keepdims=True)
+    return a, np.cross(n, a)
 
 
 def _normalize(ar: Any, interp: tuple) -> tuple:

@@ -175,10 +175,11 @@ def test_mean_bounds_of_affine_shader_are_tight_and_contain_the_mean(scene):
     assert inside.any()
     # boxes inside one triangle: only the interpolation halo is left
     assert (mhi - mlo)[inside, :2].max() < 1e-4 < (bhi - blo)[inside, :2].min()
-    # a box across the diagonal (two triangles) falls back to the pointwise bounds
+    # a box across the diagonal (two triangles, covering it): the mean of both
     mlo2, mhi2 = s.mean_bounds([[0.4, 0.4]], [[0.6, 0.6]], "aa")
     blo2, bhi2 = s.bounds([[0.4, 0.4]], [[0.6, 0.6]], "aa")
-    assert np.array_equal(mlo2, blo2) and np.array_equal(mhi2, bhi2)
+    assert (mlo2[0, :2] <= 0.5).all() and (mhi2[0, :2] >= 0.5).all()
+    assert (mhi2 - mlo2)[0, :2].max() < 1e-4 < (bhi2 - blo2)[0, :2].min()
     ilo, ihi = s.mean_bounds(lo, hi, "ia")
     assert np.array_equal(ilo, s.bounds(lo, hi, "ia")[0])
 
@@ -206,3 +207,97 @@ def test_mean_bounds_contain_sampled_means_of_a_curved_shader(scene):
     assert ((mean >= mlo - 1e-4 * spread - 1e-7) & (mean <= mhi + 1e-4 * spread + 1e-7)).all()
     blo, bhi = s.bounds(lo, hi, "aa")
     assert np.median((mhi - mlo) / np.maximum(bhi - blo, 1e-12)) < 0.9
+
+
+def _magic(obj, mat, coords="UV"):
+    nt = mat.node_tree
+    tc = nt.nodes["Texture Coordinate"]
+    magic = nt.nodes.new("ShaderNodeTexMagic")
+    nt.links.new(tc.outputs[coords], magic.inputs["Vector"])
+    nt.links.new(magic.outputs["Color"], nt.nodes["Emission"].inputs["Color"])
+    return api.Sampler(obj)
+
+
+def _sampled_means(s, lo, hi, k=48):
+    """Midpoint-rule means (and value spreads) of the target over each box's covered
+    part (every box here meets a face)."""
+    t = (np.arange(k) + 0.5) / k
+    gu, gv = np.meshgrid(t, t)
+    uv = lo[:, None] + np.stack([gu.ravel(), gv.ravel()], 1)[None] * (hi - lo)[:, None]
+    vals = s.points(uv.reshape(-1, 2)).reshape(len(lo), k * k, -1)
+    return (np.nanmean(vals, axis=1),  # over the covered samples
+            np.nanmax(vals, axis=1) - np.nanmin(vals, axis=1))
+
+
+def _check_means(s, lo, hi, method):
+    """The mean bounds contain the sampled means; returns (mean width, pointwise width)."""
+    mlo, mhi = s.mean_bounds(lo, hi, method)
+    blo, bhi = s.bounds(lo, hi, method)
+    mean, spread = _sampled_means(s, lo, hi)
+    slack = 1e-3 * spread + 1e-7  # far above the midpoint rule's error here
+    assert ((mean >= mlo - slack) & (mean <= mhi + slack)).all()
+    assert (mlo >= blo).all() and (mhi <= bhi).all()
+    return mhi - mlo, bhi - blo
+
+
+@pytest.mark.parametrize("method", ["aa", "raa"])
+def test_multi_triangle_mean_bounds_on_the_plane_diagonal(scene, method):
+    obj, mat = _plane()
+    s = _magic(obj, mat)
+    rng = np.random.default_rng(11)
+    centre = rng.uniform(0.1, 0.9, 30)
+    half = rng.uniform(0.002, 0.01, (30, 2))
+    shift = rng.uniform(-0.5, 0.5, (30, 1)) * half  # the diagonal crosses every box
+    lo = np.stack([centre, centre], 1) + shift - half
+    hi = lo + 2 * half
+    region, _, _, _ = s.domain.pairs(lo, hi)
+    assert (np.bincount(region, minlength=30) == 2).all()
+    mwidth, bwidth = _check_means(s, lo, hi, method)
+    assert np.median(mwidth / np.maximum(bwidth, 1e-12)) < 0.2
+    # a box hanging over the plane's border is not covered: pointwise bounds
+    mlo, mhi = s.mean_bounds([[0.98, 0.97]], [[1.02, 1.01]], method)
+    blo, bhi = s.bounds([[0.98, 0.97]], [[1.02, 1.01]], method)
+    assert np.array_equal(mlo, blo) and np.array_equal(mhi, bhi)
+
+
+@pytest.mark.parametrize("method", ["aa", "raa"])
+def test_multi_triangle_mean_bounds_across_sphere_edges(scene, method):
+    obj = oracle.add_uv_sphere()
+    mat, color = oracle.emission_material("Mat")
+    obj.data.materials.append(mat)
+    mat.node_tree.nodes.new("ShaderNodeTexCoord")
+    s = _magic(obj, mat, "Generated")
+    uv = s.domain.uv
+    rng = np.random.default_rng(3)
+    t = rng.choice(len(uv), 60, replace=False)
+    e = rng.integers(0, 3, 60)
+    mid = 0.5 * (uv[t, e] + uv[t, (e + 1) % 3])  # a point on a triangle edge
+    half = 0.02 * np.abs(uv[t, e] - uv[t, (e + 1) % 3]).max(axis=1, keepdims=True)
+    lo, hi = mid - half, mid + half
+    region, _, _, _ = s.domain.pairs(lo, hi)
+    shared = np.bincount(region, minlength=60) >= 2  # not on a seam or border
+    assert shared.sum() > 40
+    lo, hi = lo[shared], hi[shared]
+    mwidth, bwidth = _check_means(s, lo, hi, method)
+    ratio = (mwidth / np.maximum(bwidth, 1e-12)).max(axis=1)
+    inner = (lo > 0).all(axis=1) & (hi < 1).all(axis=1)
+    assert (ratio[inner] < 0.5).mean() > 0.8
+
+
+def test_clip_moments_of_boxes_across_the_diagonal_add_up_to_the_box(scene):
+    obj, _ = _plane()
+    dom = api.Sampler(obj).domain
+    rng = np.random.default_rng(4)
+    lo = rng.uniform(0.0, 0.5, (200, 2))
+    hi = lo + rng.uniform(1e-6, 0.5, (200, 2))
+    tri = np.repeat([[0, 1]], 200, axis=0).ravel()
+    area, err, cent, cent_err = dom.clip_moments(tri, np.repeat(lo, 2, 0), np.repeat(hi, 2, 0))
+    area, err = area.reshape(200, 2), err.reshape(200, 2)
+    box = np.prod(hi - lo, axis=1)
+    assert (np.abs(area.sum(axis=1) - box) <= err.sum(axis=1) + 1e-15 * box).all()
+    assert (err.sum(axis=1) < 1e-9 * box).all()  # the bound is rigorous yet tiny
+    # the area-weighted centroids of the two parts are the box's centre
+    w = area[..., None] / area.sum(axis=1)[:, None, None]
+    mean = (w * cent.reshape(200, 2, 2)).sum(axis=1)
+    assert np.allclose(mean, 0.5 * (lo + hi), rtol=0, atol=1e-12)
+    assert np.isfinite(cent_err[area.ravel() > 1e-3 * np.repeat(box, 2)]).all()

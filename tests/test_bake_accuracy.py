@@ -103,3 +103,38 @@ def test_exr_reads_back_identical_to_the_result(scene, tmp_path, method):
     stored = np.stack([planes[c] for c in "RGB"], axis=-1)
     np.testing.assert_array_equal(stored, result.value.astype(np.float32))
     np.testing.assert_array_equal(planes["A"], result.coverage.astype(np.float32))
+
+
+class _PointwiseBounds:
+    """The same sampler without ``return_mean``: the refinement must then certify texel
+    means with pointwise bounds only (the comparison for the mean bound)."""
+
+    def __init__(self, sampler):
+        self._s = sampler
+        self.channels, self.points = sampler.channels, sampler.points
+        self.uv_island_bboxes, self.is_colour = sampler.uv_island_bboxes, sampler.is_colour
+
+    def bounds(self, uv_lo, uv_hi, method="aa", return_axis_weights=False, tape=None,
+               return_tape=False):
+        return self._s.bounds(uv_lo, uv_hi, method, return_axis_weights=return_axis_weights,
+                              tape=tape, return_tape=return_tape)
+
+
+def test_texels_certified_by_the_mean_bound_contain_the_reference(scene):
+    """A steep smooth shader: sub-texel leaves converge on the bound of their mean (flag
+    MEAN) long before their pointwise bound would; the texel bounds still hold the dense
+    reference mean, and the pointwise-only bake cannot certify it at the same depth."""
+    obj = _smooth_plane()
+    scale = obj.active_material.node_tree.nodes["Math.001"]
+    scale.inputs[1].default_value = 40.0
+    tol = 1.0 / 256
+    ref = _reference(obj, K)
+    ref_error = np.abs(ref - _reference(obj, 2 * K)).max()
+    assert ref_error < tol / 4
+    s = api.Sampler(obj)
+    mean = bake_texture(s, resolution=RES, tolerance=tol, margin=0)
+    pointwise = bake_texture(_PointwiseBounds(s), resolution=RES, tolerance=tol, margin=0)
+    assert mean.stats["pixels_over_tolerance"] == 0 < pointwise.stats["pixels_over_tolerance"]
+    assert mean.stats["area_samples"] < pointwise.stats["area_samples"]
+    assert np.all(mean.lo <= ref + ref_error) and np.all(mean.hi >= ref - ref_error)
+    assert np.abs(mean.value - ref).max() <= tol + ref_error

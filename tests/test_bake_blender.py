@@ -35,10 +35,13 @@ def test_real_sampler_certified_and_contains_cycles(plane_bake):
     obj, r = plane_bake
     assert r.stats["certified_max_error"] <= r.stats["tolerance"]
     assert r.stats["files"]["texture"].endswith("OraclePlane_BakeUV.exr")
+    # the shader is affine, so a texel's mean is its value at the texel centre: the bound
+    # (certified by the mean, texel-sized leaves) must hold it
+    centre = (np.arange(32) + 0.5) / 32
+    mean = np.stack(np.broadcast_arrays(centre[None, :], centre[:, None], 0.0), axis=-1)
+    assert (mean >= r.lo).all() and (mean <= r.hi).all()
+    # Cycles samples one point per texel, near its centre: within the tolerance
     cycles = oracle.bake_emit(obj, resolution=32).astype(np.float64)
-    # Cycles samples one point per texel; the texel value is the texel mean: both are
-    # within the certified error of the bound for this affine shader
-    assert (cycles >= r.lo - 1e-6).all() and (cycles <= r.hi + 1e-6).all()
     assert np.abs(cycles - r.value).max() <= r.stats["tolerance"]
 
 

@@ -171,10 +171,27 @@ def test_auto_texels_contain_dense_points(method):
     assert n & (n - 1) == 0 and 16 <= n <= 4096
     assert r.stats["auto"]["chosen"] == n
     pts = s.points(dense_uv(n, 3).reshape(-1, 2)).reshape(n, n, 9, 3)
-    assert ((pts >= r.lo[:, :, None]) & (pts <= r.hi[:, :, None])).all()
     assert np.abs(pts - r.value[:, :, None]).max() <= 1 / 64 + 1e-9
-    # half the size would not nest in the resolved leaves
-    assert r.stats["detail"]["max"] == n
+    # texels nest in single leaves (their bounds hold every point) except where a
+    # sliver finer than a texel lies: at most its share of the area
+    inside = ((pts >= r.lo[:, :, None]) & (pts <= r.hi[:, :, None])).all(axis=(2, 3))
+    share = r.stats["auto"]["finer_area_share"]
+    assert 1.0 - inside.mean() <= share <= 0.01
+    assert r.stats["detail"]["max"] >= n
+
+
+def test_auto_is_not_driven_to_the_cap_by_a_jump():
+    """Leaves beside a discontinuity converge at every level; they must not pick the cap."""
+    steps = FunctionSampler(lambda ar, u, v: [ar.floor(u * 3.0) * 0.25 + v * 0.1], 1)
+    r = bake_texture(steps, resolution="auto", method="aa", margin=0, tolerance=1 / 64)
+    n = r.resolution[0]
+    assert n <= 64 < r.stats["detail"]["max"] and r.stats["auto"]["finer_area_share"] > 0
+    pts = steps.points(dense_uv(n, 3).reshape(-1, 2)).reshape(n, n, 9, 1)
+    off = (np.abs(pts - r.value[:, :, None]) > 1 / 64).any(axis=(0, 2, 3))  # per column
+    jumps = np.array([0.0, 1 / 3, 2 / 3, 1.0])  # floor(3u), and the domain ends (rounding)
+    centre = (np.arange(n) + 0.5) / n
+    near_jump = (np.abs(centre[:, None] - jumps) <= 1.5 / n).any(axis=1)
+    assert off.any() and not (off & ~near_jump).any()
 
 
 def test_auto_is_coarse_for_constant_and_reports_detail():
