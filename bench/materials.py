@@ -238,6 +238,26 @@ def noise4d(name: str = "noise4d", detail: float | None = None) -> bpy.types.Mat
                                             (0.7, (0.95, 0.9, 0.6))]))
 
 
+def chain(n: int, name: str = "chain") -> bpy.types.Material:
+    """Graph length: x = 3u + v, then ``n`` non-affine Math nodes alternating sin(2x + 1)
+    (one MULTIPLY_ADD feeding one SINE counts as the SINE) and x * x, into grey."""
+    t = _Tree(f"{name}{n}")
+    sep = t.node("ShaderNodeSeparateXYZ", {"Vector": t.coords("UV")})
+    x = t.math("MULTIPLY_ADD", sep.outputs["X"], 3.0, sep.outputs["Y"])
+    for i in range(n):
+        x = t.math("SINE", t.math("MULTIPLY_ADD", x, 2.0, 1.0)) if i % 2 == 0 else \
+            t.math("MULTIPLY", x, x)
+    grey = t.node("ShaderNodeCombineXYZ", {"X": x, "Y": x, "Z": x})
+    return t.emit(grey.outputs["Vector"])
+
+
+def build_chain(n: int):
+    """An empty file with ``chain(n)`` on a Plane: returns (plane, material)."""
+    reset()
+    mat = chain(n)
+    return add_plane(mat), mat
+
+
 MATERIALS: dict[str, Callable[..., bpy.types.Material]] = {
     "screen": screen, "wood": wood, "marble": marble, "bumpmap": bumpmap, "eroded": eroded,
     "voronoi": voronoi, "wave": wave, "brick": brick, "magic": magic, "noise4d": noise4d,

@@ -1,6 +1,8 @@
 """Speed against accuracy (issue #5): Heidrich's Table 1 and Figures 2/3 redone on Blender
-materials, time-against-error charts for the certified bakes (AA, RAA, IA), point-sampled
-Monte Carlo and Cycles' own bake, and cost against resolution, noise Detail and tolerance.
+materials (with elementary operations per sample, bench/opcount.py), time-against-error
+charts at 128² for the certified bakes (AA, RAA, IA), point-sampled Monte Carlo and
+Cycles' own bake, and cost against resolution, noise Detail, graph length, tolerance and
+the light-field grid (bench/scaling.py).
 
     python bench/run.py            # the full run (make bench)
     python bench/run.py --quick    # the smoke run CI uses (tests/test_bench_smoke.py)
@@ -14,7 +16,9 @@ Error is always the largest over the three colour channels; a *certified* error 
 bound's half-width (the distance from the texel value to the farther bound end), a
 *measured* error is |texel value - reference|. The reference is the texel mean made as
 the notes prescribe: Cycles at 1 spp at k x the resolution, averaged over k x k blocks
-(its own error is estimated by comparing k with k/2).
+(its own error is estimated by comparing k with k/2). Cycles' pixel filter does not
+affect its bake (BOX 1.0, Blackman-Harris and Gaussian 1.5 give identical bakes), so the
+default is kept. Partial runs (--only, --skip, --sweeps) merge with bench/merge.py.
 """
 
 from __future__ import annotations
@@ -35,6 +39,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bpy  # noqa: E402
 import materials as M  # noqa: E402
+import opcount  # noqa: E402
+import scaling  # noqa: E402
 
 from affine_bake import api, oracle  # noqa: E402
 from affine_bake.bake import bake_texture  # noqa: E402
@@ -46,23 +52,33 @@ CHUNK = 16384  # points per evaluation chunk (memory stays flat in N)
 
 FULL = dict(
     t1_points=(4096, 100_000), t1_repeats=3, t1_box=1 / 256, t1_budget=12.0,
+    t1_big_budget=300.0, opcount_n=256, pilot_n=256,
     fig_res=512, fig_stride=16,
-    chart_res=16, ref_k=64, spp=(1, 4, 16, 64, 256, 1024),
-    tolerances={"aa": (1 / 8, 1 / 32, 1 / 128), "raa": (1 / 8, 1 / 32), "ia": (1 / 8,)},
-    bake_budget=8.0, mc_budget=8.0,
-    res=(256, 512, 1024, 2048), res_materials=("screen", "wood"), res_budget=30.0,
-    details=(1, 2, 4, 8, 15), detail_boxes=256,
-    tol_sweep=("screen", 64, (1 / 16, 1 / 64, 1 / 256, 1 / 1024)),
+    chart_res=128, ref_k=16, spp=(1, 4, 16, 64, 256, 1024),
+    tolerances={"aa": (1 / 8, 1 / 32, 1 / 128), "raa": (1 / 8, 1 / 32),
+                "ia": (1 / 8, 1 / 32)},
+    bake_budget=5.0, mc_budget=5.0, cycles_budget=15.0,
+    res=(256, 512, 1024, 2048), res_extra={"screen": (4096,)},
+    res_materials=("screen", "wood"), res_budget=30.0, res_extra_budget=150.0,
+    res_tol=1 / 32,
+    details=(1, 2, 4, 6, 8, 11, 15), detail_boxes=512, sweep_budget=3.0,
+    chains=(1, 2, 4, 8, 16, 32, 64),
+    tol_materials=(("screen", 64), ("wood", 64)),
+    tols=(1 / 8, 1 / 32, 1 / 128, 1 / 512, 1 / 2048),
+    lf_grids=(3, 5, 9, 17), lf_res=16, lf_tol=1e-3, lf_max_area=400_000,
 )
 QUICK = dict(
     t1_points=(1024, 4096), t1_repeats=3, t1_box=1 / 256, t1_budget=0.3,
+    t1_big_budget=0.6, opcount_n=64, pilot_n=32,
     fig_res=512, fig_stride=64,
-    chart_res=8, ref_k=8, spp=(1, 16),
+    chart_res=16, ref_k=8, spp=(1, 16),
     tolerances={"aa": (1 / 8,), "raa": (1 / 8,), "ia": (1 / 8,)},
-    bake_budget=0.6, mc_budget=0.5,
-    res=(64, 128), res_materials=("screen",), res_budget=1.0,
-    details=(1, 4), detail_boxes=16,
-    tol_sweep=("screen", 16, (1 / 16, 1 / 64)),
+    bake_budget=0.6, mc_budget=0.5, cycles_budget=1.0,
+    res=(64, 128), res_extra={}, res_materials=("screen",), res_budget=1.0,
+    res_extra_budget=1.0, res_tol=1 / 32,
+    details=(1, 4), detail_boxes=16, sweep_budget=0.2,
+    chains=(1, 4), tol_materials=(("screen", 16),), tols=(1 / 16, 1 / 64),
+    lf_grids=(2, 3), lf_res=4, lf_tol=1e-2, lf_max_area=2000,
 )
 QUICK_MATERIALS = ("screen", "wood")
 
@@ -117,51 +133,68 @@ def half_width(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- (a) Table 1
-def table1(s: api.Sampler, cfg: dict) -> dict:
+def table1(s: api.Sampler, cfg: dict, lite: bool = False) -> dict:
+    """Point and area (IA, RAA, AA) cost per sample over each batch of ``t1_points``: the
+    small batch as the median of ``t1_repeats`` (shrunk to fit ``t1_budget``), the large
+    one (10^5) once, in chunks, when it fits ``t1_big_budget``; plus the elementary
+    operations per point sample (bench/opcount.py). ``lite``: the first batch and the
+    area pilots only (the costs the chart's budgets need)."""
     rng = np.random.default_rng(1)
     h = cfg["t1_box"]
+    sizes = cfg["t1_points"][:1] if lite else cfg["t1_points"]
     out: dict = {"ir_nodes": len(s.graph.nodes), "box": h, "point": {}, "area": {}}
-    for n in cfg["t1_points"]:
+    if not lite:
+        out["ops"] = opcount.count_point_ops(s, cfg["opcount_n"])
+    for i, n in enumerate(sizes):
         uv = rng.uniform(0, 1, (n, 2))
-        t = median_time(lambda uv=uv: points_chunked(s, uv), cfg["t1_repeats"])
+        t = median_time(lambda uv=uv: points_chunked(s, uv), cfg["t1_repeats"] if i == 0 else 1)
         out["point"][str(n)] = t / n * 1e6
-    budget = cfg["t1_budget"]
     for m in METHODS:
-        lo = rng.uniform(0, 1 - h, (max(cfg["t1_points"]), 2))
-        pilot_n = 16
+        lo = rng.uniform(0, 1 - h, (max(sizes), 2))
         s.bounds(lo[:2], lo[:2] + h, m)  # warm-up: lazy imports, caches
+        p = min(cfg["pilot_n"], len(lo))  # a call has a fixed cost (~0.1 s with noise)
         t = time.perf_counter()
-        s.bounds(lo[:pilot_n], lo[:pilot_n] + h, m)
-        cost = (time.perf_counter() - t) / pilot_n
+        s.bounds(lo[:p], lo[:p] + h, m)
+        cost = (time.perf_counter() - t) / p
         res: dict = {"pilot_us": cost * 1e6, "runs": {}}
-        for n in cfg["t1_points"]:
-            reps = cfg["t1_repeats"]
-            if n * cost * reps <= budget:
-                use = n
-            else:
-                use = int(budget / (cost * reps))
-                if use < 16 or n != cfg["t1_points"][0]:
-                    res["runs"][str(n)] = {"skipped": f"~{n * cost * reps:.0f} s > budget "
-                                                      f"{budget:g} s"}
-                    continue
+        for i, n in enumerate(sizes):
+            reps = cfg["t1_repeats"] if i == 0 else 1
+            budget = cfg["t1_budget"] if i == 0 else cfg["t1_big_budget"]
+            use = n if n * cost * reps <= budget else int(budget / (cost * reps))
+            if use < 16 or (i > 0 and use < n):
+                res["runs"][str(n)] = {"skipped": f"~{n * cost * reps:.0f} s > budget "
+                                                  f"{budget:g} s"}
+                log(f"  {m} {n} area samples skipped: ~{n * cost * reps:.0f} s > "
+                    f"{budget:g} s")
+                continue
             b = lo[:use]
-            widths = []
+            widths: list = []
 
             def run(b=b, widths=widths, m=m):
                 blo, bhi = s.bounds(b, b + h, m)
                 widths.append(float(np.nanmean(half_width(blo, bhi))))
 
             t = median_time(run, reps)
-            res["runs"][str(n)] = {"n": use, "us": t / use * 1e6, "mean_half_width": widths[0]}
+            res["runs"][str(n)] = {"n": use, "us": t / use * 1e6, "repeats": reps,
+                                   "mean_half_width": widths[0]}
         out["area"][m] = res
-    pt = out["point"][str(cfg["t1_points"][0])]
-    out["ratio"] = {m: _area_us(out, m) / pt if _area_us(out, m) else None for m in METHODS}
+    pt = out["point"][str(sizes[0])]
+    out["ratio"] = {m: _area_us(out, m, 0) / pt for m in METHODS}
+    if not lite:
+        big = str(sizes[-1])
+        out["ratio_big"] = {m: (out["area"][m]["runs"][big]["us"] / out["point"][big]
+                                if "us" in out["area"][m]["runs"][big] else None)
+                            for m in METHODS}
     return out
 
 
-def _area_us(t1: dict, m: str) -> float | None:
-    """The area cost (us) over the largest measured batch, else the pilot."""
-    runs = [r for r in t1["area"][m]["runs"].values() if "us" in r]
+def _area_us(t1: dict, m: str, which: int | None = None) -> float:
+    """The area cost (µs) over batch ``which`` (default: the largest measured one), else
+    the pilot's."""
+    runs = list(t1["area"][m]["runs"].values())
+    if which is not None:
+        runs = runs[which:which + 1]
+    runs = [r for r in runs if "us" in r]
     if runs:
         return max(runs, key=lambda r: r["n"])["us"]
     return t1["area"][m]["pilot_us"]
@@ -260,31 +293,39 @@ def chart(name: str, plane, mat, s: api.Sampler, t1: dict, cfg: dict) -> dict:
     R, k = cfg["chart_res"], cfg["ref_k"]
     ref_img, t_ref = cycles_bake(plane, mat, R * k, 1)
     ref = block_mean(ref_img, k)
+    del ref_img
     half = block_mean(cycles_bake(plane, mat, R * k // 2, 1)[0], k // 2)
     ref_err = _errors(half, ref)
-    log(f"  reference k={k} ({R * k}², {t_ref:.1f} s): |ref(k/2) - ref(k)| "
+    log(f"  reference {k}x{k} per texel ({R * k}², {t_ref:.1f} s): |ref(k/2) - ref(k)| "
         f"max {ref_err['max_err']:.2e} mean {ref_err['mean_err']:.2e}")
     out: dict = {"resolution": R, "ref_k": k, "ref_s": t_ref,
-                 "ref_vs_half_k": ref_err, "series": {}}
-    cyc = []
+                 "ref_vs_half_k": ref_err, "series": {}, "skipped": []}
+    cyc, per_spp = [], None
     for spp in cfg["spp"]:
+        est = spp * per_spp if per_spp else 0.0
+        if est > cfg["cycles_budget"]:
+            out["skipped"].append(f"cycles {spp} spp: ~{est:.0f} s > {cfg['cycles_budget']:g} s")
+            continue
         img, dt = cycles_bake(plane, mat, R, spp)
+        per_spp = dt / spp
         cyc.append({"spp": spp, "s": dt, **_errors(img, ref)})
     out["series"]["cycles"] = cyc
-    mc, skipped = [], []
+    mc = []
     pt_us = t1["point"][str(cfg["t1_points"][0])]
     for spp in cfg["spp"]:
         est = R * R * spp * pt_us * 1e-6
+        if spp > k * k // 4:
+            out["skipped"].append(f"mc {spp} spp: not far below the reference's {k * k}")
+            continue
         if est > cfg["mc_budget"]:
-            skipped.append(spp)
+            out["skipped"].append(f"mc {spp} spp: ~{est:.0f} s > {cfg['mc_budget']:g} s")
             continue
         t = time.perf_counter()
         v = mc_texel_means(s, R, spp)
         mc.append({"spp": spp, "s": time.perf_counter() - t, **_errors(v, ref)})
-    if skipped:
-        log(f"  mc: skipped spp {skipped} (estimated > mc budget {cfg['mc_budget']:g} s)")
     out["series"]["mc"] = mc
-    out["mc_skipped_spp"] = skipped
+    for why in out["skipped"]:
+        log(f"  skipped {why}")
     for m in METHODS:
         cost = (_area_us(t1, m) or 1.0) * 1e-6
         cap = max(64, int(cfg["bake_budget"] / cost))
@@ -296,7 +337,7 @@ def chart(name: str, plane, mat, s: api.Sampler, t1: dict, cfg: dict) -> dict:
             dt = time.perf_counter() - t
             st = r.stats
             e = r.error[np.isfinite(r.error)]
-            capped = st["area_samples"] >= cap
+            capped = scaling.budget_capped(r, cap)
             pts.append({"tolerance": tol, "s": dt, **_errors(r.value, ref),
                         "certified_max": st["certified_max_error"],
                         "certified_mean": float(e.mean()) if e.size else None,
@@ -398,86 +439,50 @@ def plot_summary(charts: dict, img_dir: Path) -> None:
 
 
 # --------------------------------------------------------------------------- (d) scaling
-def scaling_resolution(cfg: dict, t1s: dict) -> dict:
-    out = {}
-    for name in cfg["res_materials"]:
-        if name not in t1s:
+SWEEPS = ("resolution", "detail", "chain", "tolerance", "lightfield")
+
+
+def run_scaling(cfg: dict, t1s: dict, img: Path, only=SWEEPS) -> dict:
+    """Every sweep of bench/scaling.py; a failing sweep is recorded, the others run."""
+    costs = {}
+    for name in {*cfg["res_materials"], *(n for n, _ in cfg["tol_materials"])}:
+        t1 = t1s.get(name)
+        if t1 is None or "error" in t1:
+            plane, _ = M.build_scene(name, sphere=False)
+            t1 = table1(api.Sampler(plane), cfg, lite=True)
+        costs[name] = (t1["point"][str(cfg["t1_points"][0])], _area_us(t1, "aa", 0))
+    sweeps = {"resolution": lambda: scaling.resolution(cfg, costs, cycles_bake,
+                                                       mc_texel_means, log),
+              "detail": lambda: scaling.detail(cfg, cycles_bake, log),
+              "chain": lambda: scaling.chain(cfg, log),
+              "tolerance": lambda: scaling.tolerance(cfg, costs, log),
+              "lightfield": lambda: scaling.lightfield(cfg, log)}
+    out: dict = {"res_tol": cfg["res_tol"]}
+    for key, fn in sweeps.items():
+        if key not in only:
             continue
-        plane, mat = M.build_scene(name, sphere=False)
-        s = api.Sampler(plane)
-        pt_us = t1s[name]["point"][str(cfg["t1_points"][0])]
-        aa_us = _area_us(t1s[name], "aa")
-        rows = []
-        for res in cfg["res"]:
-            row: dict = {"res": res}
-            _, row["cycles_1spp_s"] = cycles_bake(plane, mat, res, 1)
-            est = res * res * pt_us * 1e-6
-            if est <= cfg["res_budget"]:
-                t = time.perf_counter()
-                mc_texel_means(s, res, 1)
-                row["points_1spp_s"] = time.perf_counter() - t
-            else:
-                row["points_1spp_s"] = f"skipped: ~{est:.0f} s"
-            est = 2 * res * res * aa_us * 1e-6  # at least ~2 regions per texel
-            if est <= cfg["res_budget"]:
-                t = time.perf_counter()
-                r = bake_texture(s, resolution=res, tolerance=1 / 256, method="aa", margin=0)
-                row["aa_1_256_s"] = time.perf_counter() - t
-                row["aa_regions"] = r.stats["area_samples"]
-                row["aa_certified_max"] = r.stats["certified_max_error"]
-            else:
-                row["aa_1_256_s"] = f"skipped: ~{est:.0f} s or more"
-            log(f"  {name} {res}²: {row}")
-            rows.append(row)
-        out[name] = rows
+        log(f"[scaling: {key}]")
+        t = time.perf_counter()
+        try:
+            out[key] = fn()
+        except Exception as e:  # noqa: BLE001 - one sweep's failure must not lose the rest
+            traceback.print_exc()
+            out[key] = {"error": f"{type(e).__name__}: {e}"}
+        log(f"  ({time.perf_counter() - t:.0f} s)")
+    out["images"] = scaling.plot_all(out, img)
     return out
 
 
-def scaling_detail(cfg: dict) -> dict:
-    rows = []
-    rng = np.random.default_rng(2)
-    h = cfg["t1_box"]
-    n = cfg["detail_boxes"]
-    lo = rng.uniform(0, 1 - h, (n, 2))
-    uv = rng.uniform(0, 1, (4096, 2))
-    for d in cfg["details"]:
-        plane, mat = M.build_scene("wood", detail=float(d), sphere=False)
-        s = api.Sampler(plane)
-        row: dict = {"detail": d}
-        row["point_us"] = median_time(lambda s=s: s.points(uv), 3) / len(uv) * 1e6
-        for m in ("ia", "aa"):
-            t = time.perf_counter()
-            s.bounds(lo[:4], lo[:4] + h, m)
-            use = int(np.clip(cfg["t1_budget"] / ((time.perf_counter() - t) / 4), 4, n))
-            t = time.perf_counter()
-            blo, bhi = s.bounds(lo[:use], lo[:use] + h, m)
-            row[f"{m}_us"] = (time.perf_counter() - t) / use * 1e6
-            row[f"{m}_n"] = use
-            row[f"{m}_half_width"] = float(np.nanmean(half_width(blo, bhi)))
-        _, row["cycles_256_1spp_s"] = cycles_bake(plane, mat, 256, 1)
-        row["aa_ratio"] = row["aa_us"] / row["point_us"]
-        log(f"  wood detail {d}: point {row['point_us']:.1f} us, ia {row['ia_us']:.0f} us, "
-            f"aa {row['aa_us']:.0f} us (1:{row['aa_ratio']:.0f}), aa width "
-            f"{row['aa_half_width']:.3f}")
-        rows.append(row)
-    return {"box": h, "boxes": n, "rows": rows}
+# --------------------------------------------------------------------------- vs Cycles
+def run_vs_cycles(quick: bool, out: Path) -> dict:
+    """Issue #4's comparison, bench/bake_vs_cycles.py: AA at 512²/2048² and tolerance
+    1/256 beside Cycles' bake with spp doubled until it reaches the same measured max
+    error (its JSON and table land in OUT). Skipped with ``--skip vs_cycles``."""
+    import bake_vs_cycles  # bench/ is on sys.path
 
-
-def scaling_tolerance(cfg: dict) -> dict:
-    name, res, tols = cfg["tol_sweep"]
-    plane, mat = M.build_scene(name, sphere=False)
-    s = api.Sampler(plane)
-    rows = []
-    for m in ("aa", "ia"):
-        for tol in tols:
-            t = time.perf_counter()
-            r = bake_texture(s, resolution=res, tolerance=tol, method=m, margin=0)
-            rows.append({"method": m, "tolerance": tol, "s": time.perf_counter() - t,
-                         "regions": r.stats["area_samples"],
-                         "certified_max": r.stats["certified_max_error"],
-                         "over_tolerance": r.stats["pixels_over_tolerance"]})
-            log(f"  {name} {res}² {m} tol 1/{1 / tol:.0f}: {rows[-1]}")
-    return {"material": name, "resolution": res, "rows": rows}
+    rc = bake_vs_cycles.main([*(["--quick"] if quick else []), "--out", str(out)])
+    return {"status": "ok" if rc == 0 else f"exit {rc}",
+            "json": str(out / "bake_vs_cycles.json")}
 
 
 # --------------------------------------------------------------------------- tables
@@ -490,8 +495,11 @@ def tables_md(res: dict) -> str:
     t1 = res["table1"]
     big = str(res["config"]["t1_points"][1])
     small = str(res["config"]["t1_points"][0])
-    L.append(f"| material | IR nodes | point µs ({small} / {big}) | IA µs | RAA µs | AA µs "
-             "| IA:pt | RAA:pt | AA:pt | paper AA:pt | AA n | mean half-width IA / AA |")
+    L.append(f"| material | IR nodes | elementary ops / sample (numpy element ops; ar calls) "
+             f"| point µs ({small} / {big}) | IA µs ({small} / {big}) | RAA µs (same) "
+             "| AA µs (same) "
+             f"| IA:pt | RAA:pt | AA:pt ({small} / {big}) | paper AA:pt "
+             "| mean half-width IA / AA |")
     L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, r in t1.items():
         if "error" in r:
@@ -499,15 +507,25 @@ def tables_md(res: dict) -> str:
             continue
         paper = M.PAPER_TABLE1.get(name)
         pr = f"1:{paper[3] / paper[2]:.1f}" if paper else "–"
-        us = {m: _area_us(r, m) for m in METHODS}
-        n = max((v.get("n", 0) for v in r["area"]["aa"]["runs"].values()), default=0)
-        w = {m: max((v for v in r["area"][m]["runs"].values() if "n" in v),
-                    key=lambda v: v["n"], default={}).get("mean_half_width") for m in METHODS}
-        L.append(f"| {name} | {r['ir_nodes']} | {fmt_us(r['point'][small])} / "
-                 f"{fmt_us(r['point'][big])} | "
-                 + " | ".join(fmt_us(us[m]) for m in METHODS) + " | "
-                 + " | ".join(f"1:{r['ratio'][m]:.0f}" for m in METHODS)
-                 + f" | {pr} | {n} | "
+
+        def us(m, key, r=r):
+            run = r["area"][m]["runs"].get(key, {})
+            if "us" not in run:
+                return "skipped" if "skipped" in run else "–"
+            return fmt_us(run["us"]) + (f" (n={run['n']})" if run["n"] != int(key) else "")
+
+        def ratio(m, r=r):
+            big_r = (r.get("ratio_big") or {}).get(m)
+            return f"1:{r['ratio'][m]:.0f}" + (f" / 1:{big_r:.0f}" if big_r else "")
+
+        w = {m: r["area"][m]["runs"].get(small, {}).get("mean_half_width") for m in METHODS}
+        ops = r.get("ops", {})
+        L.append(f"| {name} | {r['ir_nodes']} | "
+                 + (f"{ops['ufunc_ops']:,.0f}; {ops['ar_calls']}" if ops else "–") + " | "
+                 f"{fmt_us(r['point'][small])} / {fmt_us(r['point'].get(big))} | "
+                 + " | ".join(f"{us(m, small)} / {us(m, big)}" for m in METHODS) + " | "
+                 + " | ".join(ratio(m) for m in METHODS)
+                 + f" | {pr} | "
                  + (f"{w['ia']:.4f} / {w['aa']:.4f}" if w["ia"] is not None
                     and w["aa"] is not None else "–") + " |")
     L.append("")
@@ -549,6 +567,8 @@ def tables_md(res: dict) -> str:
                     f"{mc[-1]['mean_err']:.2g}" if mc else "–") + " | "
                  + " | ".join(b(ch["series"][m]) for m in ("aa", "raa", "ia")) + " |")
     L.append("")
+    if "scaling" in res:
+        L.append(scaling.tables(res["scaling"]))
     return "\n".join(L)
 
 
@@ -578,17 +598,17 @@ def main(argv: list[str] | None = None) -> int:
                     + ", ".join(QUICK_MATERIALS) + ")")
     ap.add_argument("--out", default=str(ROOT / "bench" / "out"))
     ap.add_argument("--img", help="PNG directory (default docs/img, --quick: OUT/img)")
-    ap.add_argument("--res4096", action="store_true", help="add 4096² to the resolution sweep")
     ap.add_argument("--budget-scale", type=float, default=1.0,
                     help="multiply every time budget (more repeats/larger batches)")
     ap.add_argument("--skip", nargs="*", default=[], choices=("table1", "fig", "chart",
-                                                               "scaling"))
+                                                               "scaling", "vs_cycles"))
+    ap.add_argument("--sweeps", nargs="*", default=list(SWEEPS), choices=SWEEPS,
+                    help="the cost-growth sweeps to run (default: all)")
     a = ap.parse_args(argv)
     cfg = dict(QUICK if a.quick else FULL)
-    for key in ("t1_budget", "bake_budget", "mc_budget", "res_budget"):
+    for key in ("t1_budget", "t1_big_budget", "bake_budget", "mc_budget", "cycles_budget",
+                "res_budget", "res_extra_budget", "sweep_budget"):
         cfg[key] *= a.budget_scale
-    if a.res4096:
-        cfg["res"] = (*cfg["res"], 4096)
     names = a.only or (list(QUICK_MATERIALS) if a.quick else list(M.MATERIALS))
     out = Path(a.out)
     img = Path(a.img) if a.img else (out / "img" if a.quick else ROOT / "docs" / "img")
@@ -622,9 +642,10 @@ def main(argv: list[str] | None = None) -> int:
                                 for m in METHODS))
             if name == "wood" and "fig" not in a.skip:
                 res["figure23"] = figure23(s, cfg, img)
-            if "chart" not in a.skip and name in res["table1"]:
+            if "chart" not in a.skip:
                 t = time.perf_counter()
-                ch = res["charts"][name] = chart(name, plane, mat, s, res["table1"][name], cfg)
+                t1 = res["table1"].get(name) or table1(s, cfg, lite=True)
+                ch = res["charts"][name] = chart(name, plane, mat, s, t1, cfg)
                 plot_chart(name, ch, img)
                 (img / f"chart_{name}.json").write_text(json.dumps(ch, indent=1))
                 log(f"  chart ({time.perf_counter() - t:.0f} s)")
@@ -638,16 +659,11 @@ def main(argv: list[str] | None = None) -> int:
     if charts:
         plot_summary(charts, img)
     if "scaling" not in a.skip:
-        ok = {k: v for k, v in res["table1"].items() if "error" not in v}
-        for key, fn in (("resolution", lambda: scaling_resolution(cfg, ok)),
-                        ("detail", lambda: scaling_detail(cfg)),
-                        ("tolerance", lambda: scaling_tolerance(cfg))):
-            log(f"[scaling: {key}]")
-            try:
-                res.setdefault("scaling", {})[key] = fn()
-            except Exception as e:  # noqa: BLE001
-                traceback.print_exc()
-                res.setdefault("scaling", {})[key] = {"error": f"{type(e).__name__}: {e}"}
+        res["scaling"] = run_scaling(cfg, res["table1"], img, a.sweeps)
+    if "vs_cycles" not in a.skip:
+        log("[vs_cycles]")
+        res["vs_cycles"] = run_vs_cycles(a.quick, out)
+        log(f"  {res['vs_cycles']}")
     res["total_s"] = time.perf_counter() - t_start
     res["machine"]["loadavg_end"] = os.getloadavg()
     (out / "results.json").write_text(json.dumps(res, indent=1, default=str))

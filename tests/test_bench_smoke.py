@@ -23,6 +23,7 @@ def test_bench_quick_runs_and_writes_results(tmp_path):
         t1 = res["table1"][name]
         assert t1["point"] and all(v > 0 for v in t1["point"].values())
         assert set(t1["ratio"]) == {"ia", "raa", "aa"}
+        assert t1["ops"]["ufunc_ops"] >= t1["ops"]["ar_calls"] > 0 and t1["ops"]["same_values"]
         series = res["charts"][name]["series"]
         assert {"cycles", "mc", "ia", "raa", "aa"} <= set(series)
         for m in ("ia", "raa", "aa"):
@@ -34,7 +35,20 @@ def test_bench_quick_runs_and_writes_results(tmp_path):
     assert fig["aa"]["q50"] <= fig["ia"]["q50"] * 1.0001
     for png in ("summary.png", "fig2_wood_bounds.png", "fig3_wood_histograms.png"):
         assert (tmp_path / "img" / png).stat().st_size > 0
-    assert "| material |" in (tmp_path / "tables.md").read_text()
+    assert res["table1"]["wood"]["ops"]["ufunc_ops"] > 10 * res["table1"]["screen"]["ops"][
+        "ufunc_ops"]  # the fBm's octaves, not just the node count
+    sc = res["scaling"]
+    for key in ("resolution", "detail", "chain", "tolerance", "lightfield"):
+        assert key in sc and "error" not in sc[key], (key, sc.get(key))
+        assert (tmp_path / "img" / f"scaling_{key}.png").stat().st_size > 0
+    chain = sc["chain"]["rows"]
+    assert chain[-1]["ir_nodes"] > chain[0]["ir_nodes"]
+    assert chain[-1]["point_us"] > 0 and chain[-1]["aa_us"] > 0
+    lf = sc["lightfield"]["rows"]
+    assert [r["views"] for r in lf] == [4, 9] and all(r["area_samples"] > 0 for r in lf)
+    assert "status" in res["vs_cycles"]
+    md = (tmp_path / "tables.md").read_text()
+    assert "| material |" in md and "exponent" in md
 
 
 def test_materials_save_blends(tmp_path):
