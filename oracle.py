@@ -31,7 +31,8 @@ def bake_sample_uvs(width: int, height: int | None = None) -> np.ndarray:
 
 
 def setup_cycles(scene: bpy.types.Scene, samples: int = 1) -> None:
-    """Deterministic CPU Cycles for baking: no denoise, no adaptive sampling, box filter."""
+    """Deterministic CPU Cycles for baking: no denoise, no adaptive sampling (the bake
+    ignores the pixel filter: bench/bake_vs_cycles.py measures it)."""
     scene.render.engine = "CYCLES"
     cy = scene.cycles
     cy.device = "CPU"
@@ -153,6 +154,24 @@ def add_uv_sphere(name: str = "OracleSphere") -> bpy.types.Object:
 def reset_scene() -> None:
     """An empty factory scene (extensions stay enabled)."""
     bpy.ops.wm.read_homefile(use_empty=True, app_template="")
+
+
+def add_light_field_rig(world_name: str = "LFWorld") -> bpy.types.Object:
+    """The light-field oracle's fixed lighting (issue #7): a Sun of angle 0 (no
+    self-shadowing on a plane), a scene camera looking down at the origin, a black world.
+    Returns the camera."""
+    sc = bpy.context.scene
+    bpy.ops.object.light_add(type="SUN", rotation=(0.5, 0.2, 0.0))
+    sun = bpy.context.active_object
+    sun.data.angle, sun.data.energy = 0.0, 3.0
+    bpy.ops.object.camera_add(location=(0.3, -2.0, 1.5), rotation=(0.9, 0.0, 0.1))
+    sc.camera = bpy.context.active_object
+    world = bpy.data.worlds.new(world_name)
+    world.color = (0.0, 0.0, 0.0)
+    if world.node_tree is not None:
+        world.node_tree.nodes["Background"].inputs[0].default_value = (0, 0, 0, 1)
+    sc.world = world
+    return sc.camera
 
 
 def bake_normal_tangent(

@@ -22,10 +22,8 @@ both facts. The Cycles series runs with the box filter of width 1 as issue #4 as
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -36,8 +34,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bpy  # noqa: E402
 import materials as M  # noqa: E402
+from common import block_mean, cycles_bake, log, machine  # noqa: E402
 
-from affine_bake import api, oracle  # noqa: E402
+from affine_bake import api  # noqa: E402
 from affine_bake.bake import bake_texture  # noqa: E402
 from affine_bake.bake.texels import stratified_offsets  # noqa: E402
 
@@ -61,34 +60,6 @@ QUICK_MATERIALS = ("screen",)
 
 
 # --------------------------------------------------------------------------- helpers
-# (own copies, not imported from run.py, so run.py can import this module without a cycle)
-def log(*a) -> None:
-    print(*a, flush=True)
-
-
-class _Quiet:
-    """Silence Cycles' per-bake chatter on fd 1 (its C++ prints bypass sys.stdout)."""
-
-    def __enter__(self):
-        sys.stdout.flush()
-        self.saved = os.dup(1)
-        self.null = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(self.null, 1)
-
-    def __exit__(self, *exc):
-        sys.stdout.flush()
-        os.dup2(self.saved, 1)
-        os.close(self.null)
-        os.close(self.saved)
-
-
-def machine() -> dict:
-    return {"date": _dt.datetime.now().isoformat(timespec="seconds"),
-            "cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
-            "loadavg_start": os.getloadavg(), "python": platform.python_version(),
-            "numpy": np.__version__, "blender": bpy.app.version_string}
-
-
 # --------------------------------------------------------------------------- Cycles
 def set_filter(kind: str = "BOX", width: float = 1.0) -> None:
     cy = bpy.context.scene.cycles
@@ -96,35 +67,22 @@ def set_filter(kind: str = "BOX", width: float = 1.0) -> None:
     cy.filter_width = width
 
 
-def cycles(obj, mat, res: int, spp: int) -> tuple[np.ndarray, float]:
-    """One whole bpy.ops.object.bake call (via oracle.bake_emit): (H, W, 3) float32, s."""
-    with _Quiet():
-        t = time.perf_counter()
-        img = oracle.bake_emit(obj, mat, res, spp)
-        return img, time.perf_counter() - t
-
-
 def cycles_timed(obj, mat, res: int, spp: int, cfg: dict) -> tuple[np.ndarray, float, int]:
     """Median wall time over repeats when one bake is cheap: (image, s, repeats)."""
-    img, t = cycles(obj, mat, res, spp)
+    img, t = cycles_bake(obj, mat, res, spp)
     ts = [t]
     if t < cfg["cycles_repeat_under"]:
-        ts += [cycles(obj, mat, res, spp)[1] for _ in range(cfg["repeats"] - 1)]
+        ts += [cycles_bake(obj, mat, res, spp)[1] for _ in range(cfg["repeats"] - 1)]
     return img, float(np.median(ts)), len(ts)
-
-
-def block_mean(img: np.ndarray, k: int) -> np.ndarray:
-    h, w, c = img.shape
-    return img.reshape(h // k, k, w // k, k, c).mean(axis=(1, 3), dtype=np.float64)
 
 
 def reference(obj, mat, res: int, k: int) -> dict:
     """Texel box means from Cycles 1 spp at k x res, and the k/2 estimate of their error."""
     set_filter()
-    img, t = cycles(obj, mat, res * k, 1)
+    img, t = cycles_bake(obj, mat, res * k, 1)
     ref = block_mean(img, k)
     del img
-    half_img, t_half = cycles(obj, mat, res * k // 2, 1)
+    half_img, t_half = cycles_bake(obj, mat, res * k // 2, 1)
     half = block_mean(half_img, k // 2)
     return {"ref": ref, "half": half, "k": k, "s": t, "half_s": t_half}
 
@@ -246,7 +204,7 @@ def supersampled(obj, mat, res: int, refd: dict, mask, seam) -> list:
             out.append({"k": k, "s": refd["half_s"], **errors(refd["half"], refd["ref"],
                                                                mask, seam)})
         else:
-            img, t = cycles(obj, mat, res * k, 1)
+            img, t = cycles_bake(obj, mat, res * k, 1)
             out.append({"k": k, "s": t, **errors(block_mean(img, k), refd["ref"], mask, seam)})
             del img
         k *= 2
@@ -306,11 +264,11 @@ def filter_check(cfg: dict) -> dict:
     plane, mat = M.build_scene(name, sphere=False)
     s = api.Sampler(plane)
     set_filter("BLACKMAN_HARRIS", 1.5)
-    a, _ = cycles(plane, mat, res, spp)
+    a, _ = cycles_bake(plane, mat, res, spp)
     set_filter("BOX", 1.0)
-    b, _ = cycles(plane, mat, res, spp)
+    b, _ = cycles_bake(plane, mat, res, spp)
     set_filter("GAUSSIAN", 3.0)
-    g, _ = cycles(plane, mat, res, spp)
+    g, _ = cycles_bake(plane, mat, res, spp)
     seam = seam_mask(plane, res)
     mask = np.ones_like(seam)
     fits = {}

@@ -24,10 +24,8 @@ default is kept. Partial runs (--only, --skip, --sweeps) merge with bench/merge.
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import json
 import os
-import platform
 import sys
 import time
 import traceback
@@ -37,12 +35,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import bpy  # noqa: E402
 import materials as M  # noqa: E402
 import opcount  # noqa: E402
 import scaling  # noqa: E402
+from common import block_mean, cycles_bake, log, machine  # noqa: E402
 
-from affine_bake import api, oracle  # noqa: E402
+from affine_bake import api  # noqa: E402
 from affine_bake.bake import bake_texture  # noqa: E402
 from affine_bake.bake.texels import stratified_offsets  # noqa: E402
 
@@ -81,38 +79,6 @@ QUICK = dict(
     lf_grids=(2, 3), lf_res=4, lf_tol=1e-2, lf_max_area=2000,
 )
 QUICK_MATERIALS = ("screen", "wood")
-
-
-def log(*a) -> None:
-    print(*a, flush=True)
-
-
-class _Quiet:
-    """Silence Cycles' per-bake chatter on fd 1 (its C++ prints bypass sys.stdout)."""
-
-    def __enter__(self):
-        sys.stdout.flush()
-        self.saved = os.dup(1)
-        self.null = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(self.null, 1)
-
-    def __exit__(self, *exc):
-        sys.stdout.flush()
-        os.dup2(self.saved, 1)
-        os.close(self.null)
-        os.close(self.saved)
-
-
-def cycles_bake(obj, mat, res: int, spp: int = 1) -> tuple[np.ndarray, float]:
-    with _Quiet():
-        t = time.perf_counter()
-        img = oracle.bake_emit(obj, mat, res, spp)
-        return img.astype(np.float64), time.perf_counter() - t
-
-
-def block_mean(img: np.ndarray, k: int) -> np.ndarray:
-    h, w, c = img.shape
-    return img.reshape(h // k, k, w // k, k, c).mean(axis=(1, 3))
 
 
 def median_time(fn, repeats: int) -> float:
@@ -573,24 +539,6 @@ def tables_md(res: dict) -> str:
 
 
 # --------------------------------------------------------------------------- main
-def machine() -> dict:
-    try:
-        load = os.getloadavg()
-    except OSError:
-        load = None
-    cpu = platform.processor()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"date": _dt.datetime.now().isoformat(timespec="seconds"), "cpu": cpu,
-            "cores": os.cpu_count(), "loadavg_start": load, "python": platform.python_version(),
-            "numpy": np.__version__, "blender": bpy.app.version_string}
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="smoke mode (CI), well under 60 s")

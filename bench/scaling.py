@@ -215,16 +215,7 @@ def _lf_scene(grid_n: int):
     nt.links.new(g.outputs[0], mix.inputs[2])
     nt.links.new(mix.outputs[0], out.inputs["Surface"])
     obj.data.materials.append(mat)
-    bpy.ops.object.light_add(type="SUN", rotation=(0.5, 0.2, 0.0))
-    sun = bpy.context.active_object
-    sun.data.angle, sun.data.energy = 0.0, 3.0
-    bpy.ops.object.camera_add(location=(0.3, -2.0, 1.5), rotation=(0.9, 0.0, 0.1))
-    sc.camera = bpy.context.active_object
-    world = bpy.data.worlds.new("LFWorld")
-    sc.world = world
-    world.color = (0.0, 0.0, 0.0)
-    if world.node_tree is not None:
-        world.node_tree.nodes["Background"].inputs[0].default_value = (0, 0, 0, 1)
+    oracle.add_light_field_rig()
     grid = camera_plane.grid_from_scene(sc, target=obj, num_x=grid_n, num_y=grid_n,
                                         baseline=cfg_baseline(grid_n))
     return sc, obj, grid

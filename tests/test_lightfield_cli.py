@@ -41,17 +41,8 @@ def _build_scene():
     g.inputs["Color"].default_value = (0.8, 0.6, 0.4, 1.0)
     nt.links.new(g.outputs[0], out.inputs["Surface"])
     obj.data.materials.append(mat)
-    bpy.ops.object.light_add(type="SUN", rotation=(0.5, 0.2, 0.0))
-    sun = bpy.context.active_object
-    sun.data.angle, sun.data.energy = 0.0, 3.0
-    bpy.ops.object.camera_add(location=(0.3, -2.0, 1.5), rotation=(0.9, 0.0, 0.1))
-    sc.camera = bpy.context.active_object
+    oracle.add_light_field_rig("Black")
     sc.render.resolution_x = sc.render.resolution_y = 16
-    world = bpy.data.worlds.new("Black")
-    world.color = (0.0, 0.0, 0.0)
-    if world.node_tree is not None:
-        world.node_tree.nodes["Background"].inputs[0].default_value = (0, 0, 0, 1)
-    sc.world = world
     bpy.context.view_layer.objects.active = obj
     return sc, obj
 
