@@ -174,6 +174,22 @@ def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
     return targets
 
 
+def layered_normal_warnings(material: bpy.types.Material) -> list[str]:
+    """Cycles' NORMAL pass averages the normals of all closures, Coat and Sheen included;
+    the normal map is the Normal input alone (what PBR engines take, beside their own
+    Coat Normal), so where those layers weigh in it differs from Blender's own bake."""
+    bsdf = next((n for n in material.node_tree.nodes if n.bl_idname == PRINCIPLED), None)
+    if bsdf is None:
+        return []
+    layers = [name for name in ("Coat Weight", "Sheen Weight") if name in bsdf.inputs
+              and (bsdf.inputs[name].is_linked or bsdf.inputs[name].default_value > 0.0)]
+    if not layers:
+        return []
+    return [f'"{material.name}" {bsdf.name}: {" and ".join(layers)} > 0: the normal map is '
+            "the Normal input alone; Blender's NORMAL bake would also average in the coat "
+            "and sheen normals there"]
+
+
 class TextureBakeJob(SlicedJob):
     """One bake (a map, or every map of a PBR set), driven in time slices or run to the end
     (job_base.SlicedJob: step, run, cancel, result)."""
@@ -327,6 +343,10 @@ class TextureBakeJob(SlicedJob):
                 self._results.items()}
         for stem, value in self._constants.items():
             maps[stem] = {"constant": value, "target": targets[stem]}
+        if NORMAL_STEM in self._results:
+            normal = maps[NORMAL_STEM]
+            normal["warnings"] = [*normal.get("warnings", []),
+                                  *layered_normal_warnings(self.material)]
         if self.request.target != "pbr":
             return {**next(iter(maps.values())), "object": self.obj.name,
                     "material": self.material.name, "uv_map": self.request.uv_map,

@@ -130,6 +130,22 @@ def test_pbr_job_writes_a_non_colour_normal_map(scene, tmp_path, source):
     assert image.colorspace_settings.name == "Non-Color"
     images, _ = outcome.preview_inputs()
     assert "Normal" in images
+    assert not any("coat" in w for w in figures.get("warnings", []))
+
+
+def test_coated_normal_map_warns_that_blender_would_average_the_coat(scene, tmp_path):
+    """With Coat Weight > 0 Blender's NORMAL pass also averages the coat normal; the map is
+    the Normal input alone, and the bake says so (stats and summary)."""
+    obj = oracle.add_plane()
+    mat = _normal_map_material(obj, 1.0)
+    mat.node_tree.nodes["Principled BSDF"].inputs["Coat Weight"].default_value = 0.3
+    request = jobs.BakeRequest(object_name=obj.name, target="pbr", resolution=RES,
+                               tolerance=1.0 / 64, out_dir=str(tmp_path))
+    outcome = jobs.TextureBakeJob(request).run()
+    assert outcome.error is None, outcome.error
+    warning, = [w for w in outcome.stats["maps"]["normal"]["warnings"] if "Coat" in w]
+    assert mat.name in warning and "Coat Weight" in warning
+    assert warning in outcome.summary
 
 
 def _bump_material(obj, height: str, strength: float, distance: float, invert: bool,
