@@ -91,7 +91,6 @@ class ProgressBar:
 
 def bake(args: argparse.Namespace, blend_already_open: bool = False) -> int:
     """The `bake` command: exit 0 on success, 2 on bad input, 1 on failure."""
-    from .bake import BakeCancelled
     from .jobs import BakeInputError, TextureBakeJob
 
     if not blend_already_open:
@@ -103,14 +102,9 @@ def bake(args: argparse.Namespace, blend_already_open: bool = False) -> int:
         job = TextureBakeJob(request)
     except BakeInputError as exc:
         raise BadInput(str(exc)) from None
-    cancel = CancelOnSignal()
-    try:
-        outcome = job.run(progress=ProgressBar(args.quiet), cancel=cancel)
-    except BakeCancelled:
-        print("\ncancelled: nothing was written", file=sys.stderr)
+    outcome = run_in_terminal(job, args.quiet)
+    if outcome is None:
         return EXIT_FAILURE
-    finally:
-        cancel.restore()
     if outcome.error:
         raise BadInput(outcome.error)
     if args.preview:
@@ -119,6 +113,21 @@ def bake(args: argparse.Namespace, blend_already_open: bool = False) -> int:
     for key, path in sorted(outcome.stats.get("files", {}).items()):
         print(f"  {key}: {path}")
     return EXIT_OK
+
+
+def run_in_terminal(job, quiet: bool):
+    """Run a job_base.SlicedJob from the command line: a progress bar on stderr, SIGINT and
+    SIGTERM cancel. Returns its outcome, or None when cancelled (nothing was written)."""
+    from .bake import BakeCancelled
+
+    cancel = CancelOnSignal()
+    try:
+        return job.run(progress=ProgressBar(quiet), cancel=cancel)
+    except BakeCancelled:
+        print("\ncancelled: nothing was written", file=sys.stderr)
+        return None
+    finally:
+        cancel.restore()
 
 
 def _preview(job, outcome, out_dir: Path) -> None:

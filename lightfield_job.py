@@ -27,7 +27,6 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bake import BakeCancelled
 from .job_base import JobOutcome, SlicedJob, check_out_folder
 from .shader_nodes.errors import BakeInputError
 
@@ -433,7 +432,7 @@ def request_from_args(args) -> LightFieldRequest:
 def run_cli(args, blend_already_open: bool = False) -> int:
     """The `lightfield` command: exit 0 on success, 2 on bad input, 1 on failure."""
     from .cli import EXIT_FAILURE, EXIT_OK, BadInput
-    from .headless import ProgressBar, open_blend_safely
+    from .headless import open_blend_safely, run_in_terminal
 
     request = request_from_args(args)
     if not blend_already_open:
@@ -446,16 +445,9 @@ def run_cli(args, blend_already_open: bool = False) -> int:
         raise BadInput(str(exc)) from None
     for text in job.warnings:
         print(f"warning: {text}", file=sys.stderr)
-    from .headless import CancelOnSignal
-
-    cancel = CancelOnSignal()
-    try:
-        outcome = job.run(progress=ProgressBar(args.quiet), cancel=cancel)
-    except BakeCancelled:
-        print("\ncancelled: nothing was written", file=sys.stderr)
+    outcome = run_in_terminal(job, args.quiet)
+    if outcome is None:
         return EXIT_FAILURE
-    finally:
-        cancel.restore()
     if outcome.error:
         if outcome.bad_input:
             raise BadInput(outcome.error)
