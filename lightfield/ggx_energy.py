@@ -53,7 +53,14 @@ def vndf_normals(alpha: float, mu: float, n: int) -> tuple[np.ndarray, np.ndarra
     r, phi = np.sqrt(1.0 - (1.0 - v) ** 2), 2.0 * np.pi * u2.ravel()
     weights = 2.0 * (1.0 - v) / n
     weights = weights / weights.sum()
-    tx, ty = r * np.cos(phi), r * np.sin(phi)
+    h, wi = disk_to_visible_normals(alpha, mu, r * np.cos(phi), r * np.sin(phi))
+    return h, wi, weights
+
+
+def disk_to_visible_normals(alpha: float, mu: float, tx: np.ndarray,
+                            ty: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(H, wi): Heitz's (2018) warp of unit-disk points (tx, ty) to GGX visible normals of
+    the view wi = (sin, 0, μ); every table generator shares it, whatever its quadrature."""
     wi = np.array([np.sqrt(max(1.0 - mu * mu, 0.0)), 0.0, mu])
     w = np.array([alpha * wi[0], alpha * wi[1], wi[2]])
     w /= np.linalg.norm(w)
@@ -67,7 +74,7 @@ def vndf_normals(alpha: float, mu: float, n: int) -> tuple[np.ndarray, np.ndarra
     h = tx[:, None] * t1 + ty[:, None] * t2 + hz[:, None] * w
     h = np.stack([alpha * h[:, 0], alpha * h[:, 1], np.maximum(h[:, 2], 0.0)], axis=1)
     h /= np.linalg.norm(h, axis=1, keepdims=True)
-    return h, wi, weights
+    return h, wi
 
 
 def _lambda(alpha2: float, c: np.ndarray) -> np.ndarray:

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from . import lut
+from .ggx_energy import disk_to_visible_normals
 
 SIZE = 16
 TABLE_FILE = Path(__file__).with_name("principled_ior_s.npy")
@@ -54,20 +55,7 @@ def node_value(rough: float, mu: float, eta: float, n: int = 128) -> float:
     alpha = rough * rough
     u1, u2 = np.meshgrid((np.arange(n) + 0.5) / n, (np.arange(n) + 0.5) / n)
     r, phi = np.sqrt(u1.ravel()), 2.0 * np.pi * u2.ravel()
-    tx, ty = r * np.cos(phi), r * np.sin(phi)
-    wi = np.array([np.sqrt(max(1.0 - mu * mu, 0.0)), 0.0, mu])
-    w = np.array([alpha * wi[0], alpha * wi[1], wi[2]])
-    w /= np.linalg.norm(w)
-    lensq = w[0] ** 2 + w[1] ** 2
-    t1 = (np.array([-w[1], w[0], 0.0]) / np.sqrt(lensq) if lensq > 1e-7
-          else np.array([1.0, 0.0, 0.0]))
-    t2 = np.cross(w, t1)
-    ty = (1.0 - 0.5 * (1.0 + w[2])) * np.sqrt(np.maximum(1.0 - tx * tx, 0.0)) \
-        + 0.5 * (1.0 + w[2]) * ty
-    hz = np.sqrt(np.maximum(1.0 - tx * tx - ty * ty, 0.0))
-    h = tx[:, None] * t1 + ty[:, None] * t2 + hz[:, None] * w
-    h = np.stack([alpha * h[:, 0], alpha * h[:, 1], np.maximum(h[:, 2], 0.0)], axis=1)
-    h /= np.linalg.norm(h, axis=1, keepdims=True)
+    h, wi = disk_to_visible_normals(alpha, mu, r * np.cos(phi), r * np.sin(phi))
     cos_hi = h @ wi
     wo_z = 2.0 * cos_hi * h[:, 2] - wi[2]
     f0 = ((eta - 1.0) / (eta + 1.0)) ** 2
