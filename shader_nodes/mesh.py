@@ -231,18 +231,22 @@ class MeshDomain:
         hi = np.asarray(hi, dtype=np.float64).reshape(-1, 2)
         if not len(tri):
             return np.zeros(0, dtype=bool)
-        uv = self.uv[tri]
+        inner, _ = self._corner_sides(tri, lo, hi)
+        return np.all(inner >= 0.0, axis=(1, 2))
+
+    def _corner_sides(self, tri: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+        """(inner (P, 3, 4), scale (P, 3)): for each triangle edge, the four box corners'
+        signed cross products with it, positive on the triangle's side, and the
+        magnitude of the opposite vertex's (twice the triangle's area)."""
+        uv = self.uv[tri]  # (P, 3, 2)
         corners = np.stack([lo, np.stack([hi[:, 0], lo[:, 1]], 1), hi,
-                            np.stack([lo[:, 0], hi[:, 1]], 1)], axis=1)
-        out = np.ones(len(tri), dtype=bool)
-        for i in range(3):
-            a, b, c = uv[:, i], uv[:, (i + 1) % 3], uv[:, (i + 2) % 3]
-            edge = b - a
-            side_c = edge[:, 0] * (c[:, 1] - a[:, 1]) - edge[:, 1] * (c[:, 0] - a[:, 0])
-            rel = corners - a[:, None, :]
-            side = edge[:, None, 0] * rel[..., 1] - edge[:, None, 1] * rel[..., 0]
-            out &= np.all(side * np.sign(side_c)[:, None] >= 0.0, axis=1)
-        return out
+                            np.stack([lo[:, 0], hi[:, 1]], 1)], axis=1)  # (P, 4, 2)
+        a, b, c = uv, np.roll(uv, -1, axis=1), np.roll(uv, -2, axis=1)
+        edge = b - a  # (P, 3, 2): edge i runs from vertex i to vertex i + 1
+        side_c = edge[..., 0] * (c[..., 1] - a[..., 1]) - edge[..., 1] * (c[..., 0] - a[..., 0])
+        rel = corners[:, None, :, :] - a[:, :, None, :]  # (P, 3, 4, 2)
+        side = edge[..., None, 0] * rel[..., 1] - edge[..., None, 1] * rel[..., 0]
+        return side * np.sign(side_c)[..., None], np.abs(side_c)
 
     def clip_moments(self, tri: np.ndarray, lo: np.ndarray, hi: np.ndarray):
         """Area and centroid of each polygon B ∩ T (box [lo, hi], domain triangle
@@ -351,19 +355,9 @@ class MeshDomain:
         """True where a triangle edge's line separates the box from the triangle (the
         boxes' bounding-box overlap is already known): such pairs would only add the
         triangle's affine maps extrapolated outside it."""
-        uv = self.uv[tri]  # (P, 3, 2)
-        corners = np.stack([lo, np.stack([hi[:, 0], lo[:, 1]], 1), hi,
-                            np.stack([lo[:, 0], hi[:, 1]], 1)], axis=1)  # (P, 4, 2)
-        out = np.zeros(len(tri), dtype=bool)
-        for i in range(3):
-            a, b, c = uv[:, i], uv[:, (i + 1) % 3], uv[:, (i + 2) % 3]
-            edge = b - a
-            side_c = edge[:, 0] * (c[:, 1] - a[:, 1]) - edge[:, 1] * (c[:, 0] - a[:, 0])
-            rel = corners - a[:, None, :]
-            side = edge[:, None, 0] * rel[..., 1] - edge[:, None, 1] * rel[..., 0]
-            tol = 1e-12 * (np.abs(side_c) + 1.0)
-            out |= np.all(side * np.sign(side_c)[:, None] < -tol[:, None], axis=1)
-        return out
+        inner, scale = self._corner_sides(tri, lo, hi)
+        tol = 1e-12 * (scale + 1.0)
+        return np.any(np.all(inner < -tol[..., None], axis=2), axis=1)
 
     # ------------------------------------------------------------- contexts
     def context(self, ar: Any, tri: np.ndarray, u: Any, v: Any,
