@@ -7,6 +7,7 @@ At 1 sample per pixel Cycles evaluates the shader exactly at texel centres, so a
 from __future__ import annotations
 
 import contextlib
+import time
 
 import bpy
 import numpy as np
@@ -154,6 +155,67 @@ def add_uv_sphere(name: str = "OracleSphere") -> bpy.types.Object:
 def reset_scene() -> None:
     """An empty factory scene (extensions stay enabled)."""
     bpy.ops.wm.read_homefile(use_empty=True, app_template="")
+
+
+def bake_views(scene: bpy.types.Scene, obj: bpy.types.Object, material: bpy.types.Material,
+               grid, res: int, views=None) -> tuple[list[float], list[np.ndarray]]:
+    """Issue #7's light-field oracle: Cycles' COMBINED bake with view_from ACTIVE_CAMERA,
+    direct light only, 1 spp (deterministic at texel centres), from the camera moved to
+    each grid position (`views`: indices into grid.grid_coords(), default all); the camera
+    is put back. Returns (seconds per bake call, (res, res, 3) float32 per view)."""
+    cam = scene.camera
+    saved = cam.location.copy()
+    setup_cycles(scene, 1)
+    scene.cycles.bake_type = "COMBINED"
+    scene.cycles.max_bounces = 0
+    b = scene.render.bake
+    b.view_from = "ACTIVE_CAMERA"
+    b.use_pass_direct, b.use_pass_indirect, b.use_pass_emit = True, False, True
+    _only_selected(obj)
+    coords = grid.grid_coords()
+    times, images = [], []
+    try:
+        with _bake_target_image(material, res, res) as image:
+            px = np.empty(res * res * 4, dtype=np.float32)
+            for view in range(len(coords)) if views is None else views:
+                cam.location = tuple(grid.position(*coords[view]))
+                t0 = time.perf_counter()
+                bpy.ops.object.bake(type="COMBINED", use_clear=True, margin=0)
+                image.pixels.foreach_get(px)
+                times.append(time.perf_counter() - t0)
+                images.append(px.reshape(res, res, 4)[..., :3].copy())
+    finally:
+        cam.location = saved
+    return times, images
+
+
+def glossy_patch_shader(nt: bpy.types.NodeTree) -> bpy.types.Node:
+    """The light-field benchmark shader (issue #7's "mostly diffuse material with one
+    glossy region"): Diffuse, and GGX Glossy (roughness 0.3) where u > 0.75 and v > 0.75,
+    both colour (0.8, 0.6, 0.4). Returns the Mix Shader node."""
+    colour = (0.8, 0.6, 0.4, 1.0)
+    d = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    d.inputs["Color"].default_value = colour
+    g = nt.nodes.new("ShaderNodeBsdfAnisotropic")
+    g.distribution = "GGX"
+    g.inputs["Roughness"].default_value = 0.3
+    g.inputs["Color"].default_value = colour
+    tc = nt.nodes.new("ShaderNodeTexCoord")
+    sep = nt.nodes.new("ShaderNodeSeparateXYZ")
+    nt.links.new(tc.outputs["UV"], sep.inputs[0])
+    gu, gv, mul = (nt.nodes.new("ShaderNodeMath") for _ in range(3))
+    gu.operation = gv.operation = "GREATER_THAN"
+    gu.inputs[1].default_value = gv.inputs[1].default_value = 0.75
+    mul.operation = "MULTIPLY"
+    nt.links.new(sep.outputs[0], gu.inputs[0])
+    nt.links.new(sep.outputs[1], gv.inputs[0])
+    nt.links.new(gu.outputs[0], mul.inputs[0])
+    nt.links.new(gv.outputs[0], mul.inputs[1])
+    mix = nt.nodes.new("ShaderNodeMixShader")
+    nt.links.new(mul.outputs[0], mix.inputs["Fac"])
+    nt.links.new(d.outputs[0], mix.inputs[1])
+    nt.links.new(g.outputs[0], mix.inputs[2])
+    return mix
 
 
 def add_light_field_rig(world_name: str = "LFWorld") -> bpy.types.Object:

@@ -56,35 +56,10 @@ def build_scene(grid_n: int, baseline: float = 0.05):
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
-    nt.links.new(_masked(nt).outputs[0], out.inputs["Surface"])
+    nt.links.new(oracle.glossy_patch_shader(nt).outputs[0], out.inputs["Surface"])
     obj.data.materials.append(mat)
     oracle.add_light_field_rig()
     return sc, obj, mat
-
-
-def _masked(nt):
-    d = nt.nodes.new("ShaderNodeBsdfDiffuse")
-    d.inputs["Color"].default_value = (0.8, 0.6, 0.4, 1.0)
-    g = nt.nodes.new("ShaderNodeBsdfAnisotropic")
-    g.distribution = "GGX"
-    g.inputs["Roughness"].default_value = 0.3
-    g.inputs["Color"].default_value = (0.8, 0.6, 0.4, 1.0)
-    tc = nt.nodes.new("ShaderNodeTexCoord")
-    sep = nt.nodes.new("ShaderNodeSeparateXYZ")
-    nt.links.new(tc.outputs["UV"], sep.inputs[0])
-    gu, gv, mul = (nt.nodes.new("ShaderNodeMath") for _ in range(3))
-    gu.operation = gv.operation = "GREATER_THAN"
-    gu.inputs[1].default_value = gv.inputs[1].default_value = 0.75
-    mul.operation = "MULTIPLY"
-    nt.links.new(sep.outputs[0], gu.inputs[0])
-    nt.links.new(sep.outputs[1], gv.inputs[0])
-    nt.links.new(gu.outputs[0], mul.inputs[0])
-    nt.links.new(gv.outputs[0], mul.inputs[1])
-    mix = nt.nodes.new("ShaderNodeMixShader")
-    nt.links.new(mul.outputs[0], mix.inputs["Fac"])
-    nt.links.new(d.outputs[0], mix.inputs[1])
-    nt.links.new(g.outputs[0], mix.inputs[2])
-    return mix
 
 
 def run_job(obj_name: str, grid_n: int, res: int, out_dir: Path, half: bool = False,
@@ -218,42 +193,10 @@ def bench_memory(sizes: list[tuple[int, int]], full: bool, half: bool) -> dict:
 
 
 # --------------------------------------------------------------------------- cycles
-def cycles_views(sc, obj, mat, grid, res: int) -> tuple[list, list]:
-    """Cycles' ACTIVE_CAMERA COMBINED bake (direct only, 1 spp) of every grid view:
-    (per-view seconds, per-view (res, res, 3) arrays)."""
-    import bpy
-    import numpy as np
-
-    from affine_bake import oracle
-
-    cam = sc.camera
-    saved = cam.location.copy()
-    oracle.setup_cycles(sc, 1)
-    sc.cycles.bake_type = "COMBINED"
-    sc.cycles.max_bounces = 0
-    b = sc.render.bake
-    b.view_from = "ACTIVE_CAMERA"
-    b.use_pass_direct, b.use_pass_indirect, b.use_pass_emit = True, False, True
-    oracle._only_selected(obj)
-    times, images = [], []
-    try:
-        with oracle._bake_target_image(mat, res, res) as image:
-            px = np.empty(res * res * 4, dtype=np.float32)
-            for s, t in grid.grid_coords():
-                cam.location = tuple(grid.position(s, t))
-                t0 = time.perf_counter()
-                bpy.ops.object.bake(type="COMBINED", use_clear=True, margin=0)
-                image.pixels.foreach_get(px)
-                times.append(time.perf_counter() - t0)
-                images.append(px.reshape(res, res, 4)[..., :3].copy())
-    finally:
-        cam.location = saved
-    return times, images
-
-
 def bench_cycles(grid_n: int, res: int, repeats: int) -> dict:
     import numpy as np
 
+    from affine_bake import oracle
     from affine_bake.lightfield import camera_plane, outputs
 
     sc, obj, mat = build_scene(grid_n)
@@ -265,7 +208,7 @@ def bench_cycles(grid_n: int, res: int, repeats: int) -> dict:
         parts = outputs.read_exr_views(Path(tmp) / "lf" / "lightfield.exr")
     grid = camera_plane.grid_from_scene(sc, target=obj, num_x=grid_n, num_y=grid_n,
                                         baseline=0.05)
-    ctimes, images = cycles_views(sc, obj, mat, grid, res)
+    ctimes, images = oracle.bake_views(sc, obj, mat, grid, res)
     err = max(float(np.abs(parts[outputs.part_name(v)][..., :3] - images[v]).max())
               for v in range(grid.views))
     ours_wall = statistics.median(walls)

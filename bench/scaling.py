@@ -178,8 +178,9 @@ def tolerance(cfg: dict, costs: dict, log: Log) -> dict:
 
 # --------------------------------------------------------------------------- light field
 def _lf_scene(grid_n: int):
-    """Plane, mostly Diffuse with a Glossy (GGX 0.3) patch where u, v > 0.75; a Sun; the
-    camera of tests/test_lightfield_cycles.py; black world."""
+    """Plane with oracle.glossy_patch_shader (mostly Diffuse, a GGX 0.3 patch where
+    u, v > 0.75; the scene of bench_lightfield.py); a Sun; the camera of
+    tests/test_lightfield_cycles.py; black world."""
     from affine_bake.lightfield import camera_plane
 
     oracle.reset_scene()
@@ -189,30 +190,7 @@ def _lf_scene(grid_n: int):
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
-    d = nt.nodes.new("ShaderNodeBsdfDiffuse")
-    d.inputs["Color"].default_value = (0.8, 0.6, 0.4, 1.0)
-    g = nt.nodes.new("ShaderNodeBsdfAnisotropic")
-    g.distribution = "GGX"
-    g.inputs["Roughness"].default_value = 0.3
-    tc = nt.nodes.new("ShaderNodeTexCoord")
-    sep = nt.nodes.new("ShaderNodeSeparateXYZ")
-    nt.links.new(tc.outputs["UV"], sep.inputs[0])
-    gx = nt.nodes.new("ShaderNodeMath")
-    gx.operation = "GREATER_THAN"
-    gx.inputs[1].default_value = 0.75
-    nt.links.new(sep.outputs["X"], gx.inputs[0])
-    gy = nt.nodes.new("ShaderNodeMath")
-    gy.operation = "GREATER_THAN"
-    gy.inputs[1].default_value = 0.75
-    nt.links.new(sep.outputs["Y"], gy.inputs[0])
-    both = nt.nodes.new("ShaderNodeMath")
-    both.operation = "MULTIPLY"
-    nt.links.new(gx.outputs[0], both.inputs[0])
-    nt.links.new(gy.outputs[0], both.inputs[1])
-    mix = nt.nodes.new("ShaderNodeMixShader")
-    nt.links.new(both.outputs[0], mix.inputs[0])
-    nt.links.new(d.outputs[0], mix.inputs[1])
-    nt.links.new(g.outputs[0], mix.inputs[2])
+    mix = oracle.glossy_patch_shader(nt)
     nt.links.new(mix.outputs[0], out.inputs["Surface"])
     obj.data.materials.append(mat)
     oracle.add_light_field_rig()

@@ -34,25 +34,7 @@ def _scene(make_material, grid_n=3, baseline=0.3):
 
 def cycles_view(sc, obj, mat, grid, view, res=RES):
     """Cycles' COMBINED bake (direct only) seen from the grid camera `view`."""
-    s, t = grid.grid_coords()[view]
-    cam = sc.camera
-    saved = cam.location.copy()
-    cam.location = tuple(grid.position(s, t))
-    try:
-        oracle.setup_cycles(sc, 1)
-        sc.cycles.bake_type = "COMBINED"
-        sc.cycles.max_bounces = 0
-        b = sc.render.bake
-        b.view_from = "ACTIVE_CAMERA"
-        b.use_pass_direct, b.use_pass_indirect, b.use_pass_emit = True, False, True
-        oracle._only_selected(obj)
-        with oracle._bake_target_image(mat, res, res) as image:
-            bpy.ops.object.bake(type="COMBINED", use_clear=True, margin=0)
-            px = np.empty(res * res * 4, dtype=np.float32)
-            image.pixels.foreach_get(px)
-    finally:
-        cam.location = saved
-    return px.reshape(res, res, 4)[..., :3].astype(np.float64)
+    return oracle.bake_views(sc, obj, mat, grid, res, [view])[1][0].astype(np.float64)
 
 
 def _compare(sc, obj, mat, grid, views=(0, 4, 8)):
@@ -180,25 +162,7 @@ def test_multiscatter_bounds_over_all_views_contain_cycles(make):
         assert np.all(r >= lo - slack) and np.all(r <= hi + slack)
 
 
-def masked(nt):
-    """Mostly diffuse; Glossy where u > 0.75 and v > 0.75."""
-    d, g = diffuse(nt), glossy(nt)
-    tc = nt.nodes.new("ShaderNodeTexCoord")
-    sep = nt.nodes.new("ShaderNodeSeparateXYZ")
-    nt.links.new(tc.outputs["UV"], sep.inputs[0])
-    gu, gv, mul = (nt.nodes.new("ShaderNodeMath") for _ in range(3))
-    gu.operation = gv.operation = "GREATER_THAN"
-    gu.inputs[1].default_value = gv.inputs[1].default_value = 0.75
-    mul.operation = "MULTIPLY"
-    nt.links.new(sep.outputs[0], gu.inputs[0])
-    nt.links.new(sep.outputs[1], gv.inputs[0])
-    nt.links.new(gu.outputs[0], mul.inputs[0])
-    nt.links.new(gv.outputs[0], mul.inputs[1])
-    mix = nt.nodes.new("ShaderNodeMixShader")
-    nt.links.new(mul.outputs[0], mix.inputs["Fac"])
-    nt.links.new(d.outputs[0], mix.inputs[1])
-    nt.links.new(g.outputs[0], mix.inputs[2])
-    return mix
+masked = oracle.glossy_patch_shader  # mostly diffuse; Glossy where u, v > 0.75
 
 
 def test_adaptive_saves_evaluations():

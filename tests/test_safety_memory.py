@@ -10,28 +10,20 @@ import os
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from test_safety_disk import _gradient_blend
 
-from affine_bake import jobs, oracle
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
+from bench_memory import LAUNCHER  # noqa: E402 - a small parent, so ru_maxrss is the bake's
 
-# Linux keeps the parent's resident size as a child's starting peak (fork copies the
-# page counts, exec records the old high-water mark), so the bake runs as the child of a
-# small launcher and the launcher reports that grandchild's ru_maxrss
-_LAUNCHER = """import os, sys
-pid = os.fork()
-if pid == 0:
-    os.execv(sys.executable, [sys.executable, "-m", "affine_bake", *sys.argv[1:]])
-_, status, usage = os.wait4(pid, 0)
-print(usage.ru_maxrss)
-sys.exit(os.waitstatus_to_exitcode(status))
-"""
+from affine_bake import jobs, oracle
 
 
 def _peak_rss(args: list[str], cwd) -> tuple[int, int]:
     """(exit code, peak resident bytes) of one CLI run in its own small-parented process."""
-    proc = subprocess.run([sys.executable, "-c", _LAUNCHER, *args], cwd=cwd,
+    proc = subprocess.run([sys.executable, "-c", LAUNCHER, *args], cwd=cwd,
                           stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     return proc.returncode, int(proc.stdout.split()[-1]) * 1024
 
