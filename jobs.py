@@ -159,11 +159,10 @@ def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
     """(map stem, "Node:Input") for every Principled BSDF input that a link drives."""
     if material is None or material.node_tree is None:
         raise BakeInputError("PBR baking needs a node material with a Principled BSDF")
-    bsdfs = [n for n in material.node_tree.nodes if n.bl_idname == PRINCIPLED]
-    if not bsdfs:
+    bsdf = _principled(material)
+    if bsdf is None:
         raise BakeInputError(f'Material "{material.name}" has no Principled BSDF: use the '
                              '"emit" target or a socket target instead')
-    bsdf = bsdfs[0]
     targets = [(stem, f"{bsdf.name}:{name}") for name, stem in PBR_INPUTS.items()
                if name in bsdf.inputs and bsdf.inputs[name].is_linked]
     if bsdf.inputs["Normal"].is_linked:  # a tangent-space normal map, as Blender bakes it
@@ -174,11 +173,16 @@ def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
     return targets
 
 
+def _principled(material: bpy.types.Material):
+    """The material's first Principled BSDF (the one a PBR set bakes), or None."""
+    return next((n for n in material.node_tree.nodes if n.bl_idname == PRINCIPLED), None)
+
+
 def layered_normal_warnings(material: bpy.types.Material) -> list[str]:
     """Cycles' NORMAL pass averages the normals of all closures, Coat and Sheen included;
     the normal map is the Normal input alone (what PBR engines take, beside their own
     Coat Normal), so where those layers weigh in it differs from Blender's own bake."""
-    bsdf = next((n for n in material.node_tree.nodes if n.bl_idname == PRINCIPLED), None)
+    bsdf = _principled(material)
     if bsdf is None:
         return []
     layers = [name for name in ("Coat Weight", "Sheen Weight") if name in bsdf.inputs
