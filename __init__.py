@@ -13,7 +13,8 @@ _registered_modules: list = []
 
 
 def _blender_modules() -> list:
-    from . import cli, operators, panels, properties
+    from . import cli, operators, panels
+    from .blender import properties
 
     return [properties, operators, panels, cli]
 

@@ -1,8 +1,7 @@
 """Adaptive texture baking with certified per-texel bounds, free of bpy.
 
 ``bake_texture(sampler, ...)`` (or ``BakeJob`` for step-by-step driving) works
-on any object honouring the public ``api.Sampler`` contract; see docs/baking.md.
-``bake.blender_images`` is the only module that imports bpy.
+on any object honouring the Sampler contract; see docs/baking.md.
 """
 
 from . import outputs, pngio

@@ -10,7 +10,7 @@ leaf makes only its texels' bounds infinite; where the midpoint is not a float32
 number the value takes each leaf's bound point nearest 0 (Cycles bakes 0 for a
 non-finite sample), so the texture is always finite.
 
-Arrays are row-major with row 0 at v = 0 (as oracle.py and Blender's pixels).
+Arrays are row-major with row 0 at v = 0 (as Cycles bakes and Blender's pixels).
 """
 
 from __future__ import annotations

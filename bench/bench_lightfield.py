@@ -46,7 +46,7 @@ def build_scene(grid_n: int, baseline: float = 0.05):
     """The benchmark scene in the current bpy session; returns (scene, obj, mat)."""
     import bpy
 
-    from affine_bake import oracle
+    from affine_bake.tests.support import oracle
 
     oracle.reset_scene()
     sc = bpy.context.scene
@@ -67,7 +67,7 @@ def run_job(obj_name: str, grid_n: int, res: int, out_dir: Path, half: bool = Fa
     """Our light-field bake, texture only (no EEVEE views): (stats, wall seconds)."""
     import warnings
 
-    from affine_bake.lightfield_job import LightFieldJob, LightFieldRequest
+    from affine_bake.jobs.lightfield import LightFieldJob, LightFieldRequest
 
     req = LightFieldRequest(object_name=obj_name, out_dir=str(out_dir), grid=(grid_n, grid_n),
                             baseline=0.05, resolution=res, tolerance=tolerance, views=False,
@@ -96,7 +96,7 @@ def child(grid_n: int, res: int, half: bool) -> dict:
     measured apart."""
     import warnings
 
-    from affine_bake.lightfield_job import LightFieldJob, LightFieldRequest
+    from affine_bake.jobs.lightfield import LightFieldJob, LightFieldRequest
 
     sc, obj, _ = build_scene(grid_n)
     with tempfile.TemporaryDirectory() as tmp:
@@ -196,8 +196,8 @@ def bench_memory(sizes: list[tuple[int, int]], full: bool, half: bool) -> dict:
 def bench_cycles(grid_n: int, res: int, repeats: int) -> dict:
     import numpy as np
 
-    from affine_bake import oracle
     from affine_bake.lightfield import camera_plane, outputs
+    from affine_bake.tests.support import oracle
 
     sc, obj, mat = build_scene(grid_n)
     ours, walls = None, []

@@ -8,7 +8,7 @@ with the estimate").
 Each bake is `python -m affine_bake bake FILE.blend ...` in its own process, so the peak
 resident set size (ru_maxrss from wait4) is the bake's alone; a 16² bake gives the fixed
 cost of Python + bpy + the file, and the per-texel cost is (peak - that) / texels. Beside
-each measurement: jobs.memory_estimate (what the refusal compares with the free memory) and
+each measurement: memory_estimate (what the refusal compares with the free memory) and
 their ratio, which must stay >= 1 for the estimate to be honest. The shader is a smooth
 UV gradient (RGB: emission colour = UV; grey: emission strength = U, target
 "Emission:Strength"), so the bake's cost is the texel arrays and not the refinement.
@@ -36,7 +36,7 @@ def make_blend(path: Path) -> None:
     """Two planes: RGB (emission colour = UV) and grey (emission strength = U)."""
     import bpy
 
-    from affine_bake import oracle
+    from affine_bake.tests.support import oracle
 
     oracle.reset_scene()
     for kind in MATERIALS:
@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
 
     sys.path.insert(0, str(ROOT.parent))
-    from affine_bake import jobs
+    from affine_bake.jobs.scene import available_memory
 
     work = Path(tempfile.mkdtemp(prefix="bench_memory_"))
     blend = work / "gradient.blend"
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         shutil.rmtree(work, ignore_errors=True)
     result = {"machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
-                          "available_gib": jobs.available_memory() / 2**30},
+                          "available_gib": available_memory() / 2**30},
               "rows": rows}
     args.out.mkdir(parents=True, exist_ok=True)
     result["rows"] = _merged(args.out / "memory.json", rows)
@@ -128,10 +128,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def with_estimate(row: dict) -> dict:
-    """The row with jobs.memory_estimate (the current formula) beside its measurement."""
-    from affine_bake import jobs
+    """The row with memory_estimate (the current formula) beside its measurement."""
+    from affine_bake.jobs.scene import memory_estimate
 
-    est = jobs.memory_estimate(row["size"], MATERIALS[row["kind"]][1])
+    est = memory_estimate(row["size"], MATERIALS[row["kind"]][1])
     above = (row["peak_rss_gib"] - row["base_rss_gib"]) * 2**30
     return {**row, "estimate_gib": est / 2**30,
             "estimate_over_measured": round(est / above, 2) if row["exit"] == 0 else None}

@@ -13,7 +13,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from affine_bake import oracle
+from affine_bake.tests.support import oracle
 
 
 def log(*a) -> None:

@@ -24,6 +24,7 @@ import numpy as np
 
 from affine_bake import api
 from affine_bake.aa_core.point import PointArithmetic
+from affine_bake.shader_nodes import sampler as core_sampler
 
 _COUNTED_FUNCS = {np.where, np.select, np.clip, np.maximum, np.minimum, np.fmod,
                   np.floor, np.ceil, np.abs}
@@ -119,14 +120,15 @@ def _keep_array(a, *args, **kw):
 def count_point_ops(sampler: api.Sampler, n: int = 256, seed: int = 3) -> dict:
     """Per-sample elementary operations of ``sampler.points`` at ``n`` random UV points."""
     uv = np.random.default_rng(seed).uniform(0, 1, (n, 2))
-    saved = api._arithmetic
-    api._arithmetic = lambda name: CountingPointArithmetic() if name == "point" else saved(name)
+    saved = core_sampler._arithmetic
+    core_sampler._arithmetic = (
+        lambda name: CountingPointArithmetic() if name == "point" else saved(name))
     np.asarray, np.array = _keep_asarray, _keep_array
     TALLY.elements = TALLY.ar_calls = 0
     try:
         counted = sampler.points(uv)
     finally:
-        api._arithmetic = saved
+        core_sampler._arithmetic = saved
         np.asarray, np.array = _ASARRAY, _ARRAY
     plain = sampler.points(uv)
     agree = bool(np.allclose(np.asarray(counted), plain, equal_nan=True))

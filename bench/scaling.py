@@ -13,8 +13,10 @@ import bpy
 import materials as M
 import numpy as np
 
-from affine_bake import api, oracle
+from affine_bake import api
 from affine_bake.bake import bake_texture
+from affine_bake.jobs.lightfield import light_field_sampler
+from affine_bake.tests.support import oracle
 
 Log = Callable[..., None]
 
@@ -206,7 +208,7 @@ def cfg_baseline(grid_n: int) -> float:
 
 
 def lightfield(cfg: dict, log: Log) -> dict:
-    from affine_bake.lightfield import refine4d, sampler4d
+    from affine_bake.lightfield import refine4d
 
     rows = []
     res = cfg["lf_res"]
@@ -214,7 +216,7 @@ def lightfield(cfg: dict, log: Log) -> dict:
         sc, obj, grid = _lf_scene(n)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            s = sampler4d.LightFieldSampler.from_object(obj, sc, grid=grid)
+            s = light_field_sampler(obj, sc, grid=grid)
         leaves, dt = _timed(lambda s=s: refine4d.refine(
             s, res, tolerance=cfg["lf_tol"], max_area_samples=cfg["lf_max_area"]))
         lf, dt_reg = _timed(lambda s=s, leaves=leaves: refine4d.regular(leaves, s, res))

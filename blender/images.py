@@ -5,7 +5,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from .job import BakeResult
+from ..bake.job import BakeResult
 
 
 def rgba(result: BakeResult, alpha: str = "coverage") -> np.ndarray:

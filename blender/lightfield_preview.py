@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .camera_plane import CameraGrid
+from ..lightfield.camera_plane import CameraGrid
 
 LF_PREVIEW_SUFFIX = " light field (Affine Bake preview)"  # ends with preview.PREVIEW_SUFFIX
 ATLAS_PREFIX = "LF atlas "
@@ -277,7 +277,7 @@ def showing(obj) -> bool:
 def show(scene, obj, values: np.ndarray, grid: CameraGrid, coverage=None,
          follow: str = "CAMERA", blend: str = "BLEND", uv_map: str | None = None):
     """Assign the preview to every slot of `obj` (restoring any preview shown first)."""
-    from .. import preview
+    from . import preview
 
     if preview.has_preview_material(obj):
         restore(obj)
@@ -294,7 +294,7 @@ def restore(obj) -> None:
     """Put back the original materials; drop the preview material and its atlas."""
     import bpy
 
-    from .. import preview
+    from . import preview
 
     atlases = {json.loads(s.material["affine_bake_lf_preview"]).get("atlas")
                for s in obj.material_slots if is_light_field_preview(s.material)}
@@ -307,7 +307,7 @@ def restore(obj) -> None:
 
 def toggle(scene, obj) -> str:
     """Show the last light field (scene.affine_bake.lf_last_stats) on `obj`, or restore."""
-    from .. import preview
+    from . import preview
 
     if preview.has_preview_material(obj):
         restore(obj)
@@ -331,7 +331,7 @@ def toggle(scene, obj) -> str:
 
 def load_views(path: str, views: int) -> tuple[np.ndarray, np.ndarray]:
     """The multi-part EXR → values (views, R, R, 3), coverage (R, R)."""
-    from .outputs import part_name, read_exr_views
+    from ..lightfield.outputs import part_name, read_exr_views
 
     try:
         parts = read_exr_views(Path(path))

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .camera_plane import CameraGrid
-from .outputs import part_name
+from ..lightfield.camera_plane import CameraGrid
+from ..lightfield.outputs import part_name
 
 # The views are pure emission: EEVEE's shadows, ray tracing, GI and large pools only cost
 # time (≈ 5 s → 2.7 s per render with software OpenGL). Set while rendering, then restored.

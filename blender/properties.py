@@ -77,7 +77,7 @@ class AffineBakeSettings(bpy.types.PropertyGroup):
     status: StringProperty(default="")
     last_stats: StringProperty(default="")
     error_plot: PointerProperty(type=bpy.types.Image)
-    # Light field (issue #7): a grid of cameras on the plane through the centre camera.
+    # Light field: a grid of cameras on the plane through the centre camera.
     lf_grid_x: IntProperty(name="Columns", default=9, min=1, max=64,
                            description="Cameras along the camera's right axis")
     lf_grid_y: IntProperty(name="Rows", default=9, min=1, max=64,

@@ -9,14 +9,22 @@ import sys
 import time
 from pathlib import Path
 
-from .cli import EXIT_OK
+from .errors import EXIT_OK
+
+
+def add_parser(sub) -> None:
+    demo = sub.add_parser("demo", help="build the demo scene, bake it and print the figures")
+    demo.add_argument("--out", default="demo_out", help="output folder (default demo_out)")
+    demo.add_argument("--quick", action="store_true", help="smaller, faster demo")
+    demo.set_defaults(run=lambda args, **_: run(Path(args.out), quick=args.quick))
 
 
 def run(out_dir: Path, quick: bool = False) -> int:
     import bpy
 
-    from . import demo_scene, headless, render
-    from .jobs import BakeRequest, TextureBakeJob
+    from ..blender import demo_scene, render
+    from ..jobs.texture import BakeRequest, TextureBakeJob
+    from .terminal import ProgressBar
 
     out_dir = out_dir.resolve()
     if out_dir.exists():
@@ -32,7 +40,7 @@ def run(out_dir: Path, quick: bool = False) -> int:
     if quick:
         request.resolution = 256
     job = TextureBakeJob(request)
-    outcome = job.run(progress=headless.ProgressBar(quiet=False))
+    outcome = job.run(progress=ProgressBar(quiet=False))
     if outcome.error:
         print(f"error: {outcome.error}", file=sys.stderr)
         return 1

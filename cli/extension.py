@@ -1,14 +1,22 @@
-"""What each command-line verb does, as plain functions over the engine (see cli.py)."""
+"""`build-extension` and `validate-extension`: the extension zip, through Blender's own tool."""
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from .cli import EXIT_FAILURE, EXIT_OK, BadInput
+from .errors import EXIT_FAILURE, EXIT_OK, BadInput
 
-PACKAGE_ROOT = Path(__file__).resolve().parent
+PACKAGE_ROOT = Path(__file__).resolve().parent.parent
+
+
+def add_parser(sub) -> None:
+    ext = sub.add_parser("build-extension", help="validate and build the extension zip")
+    ext.add_argument("--out", default="dist", help="folder for the zip (default dist)")
+    ext.set_defaults(run=run_build_extension)
+    check = sub.add_parser("validate-extension",
+                           help="validate blender_manifest.toml with Blender's tool")
+    check.set_defaults(run=run_validate_extension)
 
 
 def run_validate_extension(args: argparse.Namespace, **_) -> int:
@@ -58,25 +66,3 @@ def _manifest(source: Path) -> dict:
 
 def _manifest_wheels(source: Path) -> list[str]:
     return list(_manifest(source).get("wheels", []))
-
-
-def run_demo(args: argparse.Namespace, **_) -> int:
-    from . import demo
-
-    return demo.run(Path(args.out), quick=args.quick)
-
-
-def run_bake(args: argparse.Namespace, blend_already_open: bool = False) -> int:
-    from . import headless
-
-    return headless.bake(args, blend_already_open=blend_already_open)
-
-
-def run_lightfield(args: argparse.Namespace, blend_already_open: bool = False) -> int:
-    from . import lightfield_job
-
-    return lightfield_job.run_cli(args, blend_already_open=blend_already_open)
-
-
-def eprint(*parts: object) -> None:
-    print(*parts, file=sys.stderr)

@@ -1,13 +1,13 @@
-"""The driving shared by every Blender-side bake job (jobs.TextureBakeJob,
-lightfield_job.LightFieldJob): `step(budget_s) -> done` in time slices for the modal
+"""The driving shared by every Blender-side bake job (jobs.texture.TextureBakeJob,
+jobs.lightfield.LightFieldJob): `step(budget_s) -> done` in time slices for the modal
 operator, `run(progress, cancel)` to the end for background mode and the command line,
 `cancel()`, `result()`, and `progress` / `message` for the UI.
 
 A job says only what differs: `_advance()` does one chunk of work and says whether the
 job is done, `_finish()` turns the finished work into the outcome, `_failure(exc)` turns
 an exception into an outcome (None lets it through), `_on_cancel()` stops the work in
-hand. Plain Python: no bpy here, so the driving is testable on its own. Also the checks
-every job makes before any work (`slot_material`, `check_out_folder`).
+hand. Plain Python: no bpy here, so the driving is testable on its own. Also what every
+job checks and names before any work (`check_out_folder`, `safe_name`).
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bake.job import BakeCancelled
-from .bake.outputs import json_safe
-from .shader_nodes.errors import BakeInputError
+from ..bake.job import BakeCancelled
+from ..bake.outputs import json_safe
+from ..shader_nodes.errors import BakeInputError
 
 
 @dataclass
@@ -114,16 +114,6 @@ class SlicedJob:
         self._on_cancel()
 
 
-def slot_material(obj, name: str):
-    """The material called `name` in `obj`'s slots; BakeInputError naming the slots' otherwise."""
-    slots = [s.material for s in obj.material_slots if s.material]
-    found = next((m for m in slots if m.name == name), None)
-    if found is None:
-        raise BakeInputError(f'Object "{obj.name}" has no material "{name}" in its slots: '
-                             "pick one of " + ", ".join(m.name for m in slots))
-    return found
-
-
 def check_out_folder(path: Path) -> None:
     """BakeInputError unless `path` is (or can be made as) a writable folder."""
     if path.exists() and not path.is_dir():
@@ -131,3 +121,9 @@ def check_out_folder(path: Path) -> None:
     probe = path if path.exists() else next((p for p in path.parents if p.exists()), None)
     if probe is None or not os.access(probe, os.W_OK):
         raise BakeInputError(f"Output folder {path} is not writable: choose another one")
+
+
+def safe_name(name: str, fallback: str = "material") -> str:
+    """A file-name stem from a datablock name: no path separators or dots that climb."""
+    keep = "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+    return keep.strip("_") or fallback

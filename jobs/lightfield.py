@@ -1,6 +1,6 @@
-"""Light-field bakes of a Blender object (issue #7): one job class that the operator, the
+"""Light-field bakes of a Blender object: one job class that the operator, the
 command line (`affine_bake lightfield …`) and the tests share, driven like
-jobs.TextureBakeJob by job_base.SlicedJob — `step(budget_s) -> done`, `progress`,
+jobs.TextureBakeJob by jobs.base.SlicedJob — `step(budget_s) -> done`, `progress`,
 `message`, `cancel()`, `run(progress, cancel)`.
 
 A job validates everything before any work (object, UVs, material, camera, grid, output
@@ -21,14 +21,13 @@ from __future__ import annotations
 import math
 import os
 import shutil
-import sys
 import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .job_base import JobOutcome, SlicedJob, check_out_folder
-from .shader_nodes.errors import BakeInputError
+from ..shader_nodes.errors import BakeInputError
+from .base import JobOutcome, SlicedJob, check_out_folder
 
 METHODS = ("aa", "raa", "ia", "mc")
 AUTO_CAP, AUTO_FLOOR = 256, 16   # auto resolution: texture size per view in [16, 256]
@@ -108,7 +107,7 @@ def request_from_scene(scene, obj) -> LightFieldRequest:
 
 class LightFieldJob(SlicedJob):
     """One light-field bake, driven in time slices or run to the end
-    (job_base.SlicedJob: step, run, cancel, result)."""
+    (jobs.base.SlicedJob: step, run, cancel, result)."""
 
     RUN_SLICE_S = 0.25
     CANCELLED_TEXT = "light-field bake cancelled"
@@ -119,7 +118,7 @@ class LightFieldJob(SlicedJob):
         self.request = r = request
         self.scene = scene or bpy.context.scene
         self._check_request()
-        from .jobs import bake_material, find_object
+        from .scene import bake_material, find_object
 
         self.obj = find_object(r.object_name)
         self.material = bake_material(self.obj, r.material)
@@ -185,7 +184,7 @@ class LightFieldJob(SlicedJob):
         return cam
 
     def _grid(self):
-        from .lightfield.camera_plane import grid_from_scene
+        from ..lightfield.camera_plane import grid_from_scene
 
         r = self.request
         grid = grid_from_scene(self.scene, camera=self.camera, target=self.obj,
@@ -194,11 +193,9 @@ class LightFieldJob(SlicedJob):
         return grid
 
     def _sampler(self):
-        from .lightfield.sampler4d import LightFieldSampler
-
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            sampler = LightFieldSampler.from_object(
+            sampler = light_field_sampler(
                 self.obj, self.scene, grid=self.grid, material=self.material,
                 uv_map=self.request.uv_map)
         self.warnings = list(dict.fromkeys(str(w.message) for w in caught
@@ -217,13 +214,13 @@ class LightFieldJob(SlicedJob):
                                      "folder or allow overwriting (--overwrite)")
 
     def final_paths(self, root: Path | None = None) -> dict[str, Path]:
-        from .lightfield.outputs import output_paths
+        from ..lightfield.outputs import output_paths
 
         r = self.request
         return output_paths(root or self.out_dir, r.name, self.grid, texture=r.texture,
                             views=r.views, bounds=r.method != "mc")
 
-    # driving (job_base.SlicedJob calls these) ---------------------------------------
+    # driving (jobs.base.SlicedJob calls these) ---------------------------------------
     def _advance(self) -> bool:
         try:
             next(self._work_gen)
@@ -257,7 +254,7 @@ class LightFieldJob(SlicedJob):
             yield
 
     def _work(self):
-        from .lightfield import refine4d
+        from ..lightfield import refine4d
 
         r, s = self.request, self.sampler
         dt = refine4d.storage_dtype(r.half)  # half: float16 views in memory and file
@@ -296,8 +293,8 @@ class LightFieldJob(SlicedJob):
             final = self.final_paths()
             extra = {}
             if r.views:
-                from .lightfield.outputs import part_name
-                from .lightfield.views import ViewRenderer
+                from ..blender.lightfield_views import ViewRenderer
+                from ..lightfield.outputs import part_name
 
                 renderer = ViewRenderer(self.scene, self.obj, self.grid,
                                         samples=r.render_samples)
@@ -327,7 +324,7 @@ class LightFieldJob(SlicedJob):
         return LightFieldOutcome(summary=_summary(stats), stats=stats, files=files)
 
     def _stats(self, leaves, lf, res: int, auto) -> dict:
-        from .lightfield import refine4d
+        from ..lightfield import refine4d
 
         r, g, s = self.request, self.grid, self.sampler
         regular = refine4d.regular_evaluations(g, lf.coverage)
@@ -356,7 +353,7 @@ class LightFieldJob(SlicedJob):
         return base
 
     def _write(self, staging: Path, lf, stats: dict, extra: dict, final: dict) -> dict:
-        from .lightfield.outputs import write_light_field
+        from ..lightfield.outputs import write_light_field
 
         r = self.request
         written = write_light_field(staging, r.name, self.grid, lf, stats, half=r.half,
@@ -399,72 +396,29 @@ def _summary(stats: dict) -> str:
             f"{stats['wall_s']:.1f} s: {err_text}{vd_text}{save_text}")
 
 
-# the command line ---------------------------------------------------------------------
-def request_from_args(args) -> LightFieldRequest:
-    """The `lightfield` subcommand's arguments as a request (BadInput naming the flag)."""
-    from .cli import BadInput
-    from .headless import parse_resolution
-
-    try:
-        grid = parse_grid(args.grid)
-    except BakeInputError as exc:
-        raise BadInput(f"--{exc}") from None
-    checks = [(args.baseline > 0 and math.isfinite(args.baseline),
-               f"--baseline must be > 0 (metres), not {args.baseline}"),
-              (args.focus is None or (args.focus > 0 and math.isfinite(args.focus)),
-               f"--focus must be > 0 (metres), not {args.focus}"),
-              (args.tolerance > 0 and math.isfinite(args.tolerance),
-               f"--tolerance must be > 0, not {args.tolerance}"),
-              (not (args.method == "mc" and args.resolution == "auto"),
-               "--method mc needs an explicit --resolution (it has no bound to size by)")]
-    for ok, message in checks:
-        if not ok:
-            raise BadInput(message)
-    return LightFieldRequest(
-        object_name=args.object, out_dir=str(Path(args.out).resolve()), grid=grid,
-        baseline=args.baseline, focus=args.focus, camera=args.camera,
-        resolution=parse_resolution(args.resolution), tolerance=args.tolerance,
-        method=args.method, views=not args.texture_only, texture=not args.views_only,
-        overwrite=args.overwrite, name=args.name, material=args.material,
-        uv_map=args.uv_map, half=args.half)
-
-
-def run_cli(args, blend_already_open: bool = False) -> int:
-    """The `lightfield` command: exit 0 on success, 2 on bad input, 1 on failure."""
-    from .cli import EXIT_FAILURE, EXIT_OK, BadInput
-    from .headless import open_blend_safely, run_in_terminal
-
-    request = request_from_args(args)
-    if not blend_already_open:
-        if not args.blend:
-            raise BadInput("lightfield: give the .blend file to open")
-        open_blend_safely(args.blend)
-    try:
-        job = LightFieldJob(request)
-    except BakeInputError as exc:
-        raise BadInput(str(exc)) from None
-    for text in job.warnings:
-        print(f"warning: {text}", file=sys.stderr)
-    outcome = run_in_terminal(job, args.quiet)
-    if outcome is None:
-        return EXIT_FAILURE
-    if outcome.error:
-        if outcome.bad_input:
-            raise BadInput(outcome.error)
-        print(f"error: {outcome.error}", file=sys.stderr)
-        return EXIT_FAILURE
-    print(outcome.summary)
-    print(f"  note: {LIGHTING_NOTE}")
-    for key, path in sorted(outcome.files.items()):
-        if not key.startswith("view:"):
-            print(f"  {key}: {path}")
-    if request.views:
-        print(f"  views: {len([k for k in outcome.files if k.startswith('view:')])} EEVEE "
-              f"renders input_Cam*.png in {job.out_dir}")
-    return EXIT_OK
-
-
 def _lf_safe_name(name: str) -> str:
-    from .jobs import safe_name
+    from .base import safe_name
 
     return safe_name(name, fallback="lightfield")
+
+
+def light_field_sampler(obj, scene=None, grid=None, lighting=None, material=None,
+                        uv_map: str | None = None, target: str = "emit", **grid_kw):
+    """A LightFieldSampler of a bpy mesh object: its material's Surface, the scene's lights
+    and world, and a grid through the scene camera focused at the object (unless given)."""
+    import bpy
+
+    from ..blender.lighting import lighting_from_scene
+    from ..lightfield import shading
+    from ..lightfield.camera_plane import grid_from_scene
+    from ..lightfield.sampler4d import LightFieldSampler
+    from ..shader_nodes import translate
+
+    scene = scene or bpy.context.scene
+    shading.ensure_registered()
+    material = translate.resolve_material(obj, material)
+    graph = translate.translate(material, target)
+    data = translate.extract_mesh(obj, material, uv_map)
+    if grid is None:
+        grid = grid_from_scene(scene, target=obj, **grid_kw)
+    return LightFieldSampler(graph, data, grid, lighting or lighting_from_scene(scene))

@@ -9,7 +9,6 @@ creates image datablocks, so a cancelled or failed bake leaves the scene as it w
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,11 +16,19 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from . import api
-from .bake import BakeJob, BakeSettings
-from .bake import outputs as bake_outputs
-from .job_base import JobOutcome, SlicedJob, check_out_folder, slot_material
-from .shader_nodes.errors import BakeInputError
+from .. import api
+from ..bake import BakeJob, BakeSettings
+from ..bake import outputs as bake_outputs
+from ..shader_nodes.errors import BakeInputError
+from .base import JobOutcome, SlicedJob, check_out_folder, safe_name
+from .scene import (
+    AUTO_CAP,
+    MEMORY_SHARE,
+    available_memory,
+    bake_material,
+    find_object,
+    memory_estimate,
+)
 
 PRINCIPLED = "ShaderNodeBsdfPrincipled"
 # Principled inputs a PBR set bakes, with their file-name stems.
@@ -57,49 +64,6 @@ class BakeRequest:
     pack: bool = False  # pack the image datablocks into the .blend instead of linking files
 
 
-# Peak memory of a bake above Blender's own, per texel, as measured by bench/bench_memory.py
-# (2048²..8192², docs/stability.md "Memory"): rasterising holds the float64 sums and
-# value, lo, hi (and their outward-widened copies) per channel besides the summed-area
-# layers, coverage and masks: measured 110 B/texel for 1 channel, 248 for 3 (2048²-8192²).
-BYTES_PER_TEXEL = 48
-BYTES_PER_TEXEL_CHANNEL = 72
-BYTES_PER_MC_SAMPLE_CHANNEL = 3 * 8  # MC keeps every sample (chunks, joined, NaN-masked)
-BYTES_KEPT_PER_TEXEL_CHANNEL = 3 * 8  # a finished map held for its image (no out folder)
-MEMORY_SHARE = 0.95  # refuse a bake whose estimate exceeds this share of the free memory
-# (the estimate is itself ~6-9 % over the measured peaks, so this leaves ~10 % spare)
-AUTO_CAP = 4096  # BakeSettings.auto_cap: the size an "auto" bake may reach
-
-
-def memory_estimate(resolution: int | str, channels: int, samples: int = 0,
-                    kept_maps: int = 0) -> int:
-    """Bytes a bake at `resolution` needs at its peak (auto: the cap), above Blender's own.
-
-    `samples` per texel for method mc; `kept_maps` finished maps of a PBR set held in memory
-    until the set is done (only without an output folder: otherwise they are on disk).
-    """
-    n = AUTO_CAP if resolution == "auto" else int(resolution)
-    per_texel = (BYTES_PER_TEXEL + channels * (BYTES_PER_TEXEL_CHANNEL
-                 + samples * BYTES_PER_MC_SAMPLE_CHANNEL + kept_maps
-                 * BYTES_KEPT_PER_TEXEL_CHANNEL))
-    return n * n * per_texel
-
-
-def available_memory() -> int:
-    """Bytes that can be allocated without swapping: Linux's MemAvailable (free memory plus
-    reclaimable cache), else the physical memory."""
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return 8 << 30
-
-
 @dataclass
 class Outcome(JobOutcome):
     """How a job ended: an error message, or the figures and the images of the bake."""
@@ -113,7 +77,7 @@ class Outcome(JobOutcome):
     def preview_inputs(self) -> tuple[dict, dict]:
         """(images, constants) keyed as preview.make_preview_material wants: "emit" for an
         emission bake, else the Principled input name."""
-        from .preview import inputs_from_stats
+        from ..blender.preview import inputs_from_stats
 
         return inputs_from_stats(self.stats, lambda stem, _: self.images.get(stem))
 
@@ -132,27 +96,6 @@ def request_from_scene(scene: bpy.types.Scene, obj: bpy.types.Object) -> BakeReq
         tolerance=s.tolerance, method=s.method, samples=s.mc_samples, max_depth=s.max_depth,
         margin=s.margin, out_dir=out_dir, overwrite=s.overwrite, pack=s.pack_images,
     )
-
-
-def find_object(name: str) -> bpy.types.Object:
-    obj = bpy.data.objects.get(name)
-    if obj is None:
-        meshes = ", ".join(o.name for o in bpy.data.objects if o.type == "MESH") or "none"
-        raise BakeInputError(f'No object named "{name}" (meshes in this file: {meshes})')
-    return obj
-
-
-def bake_material(obj: bpy.types.Object, name: str | None = None) -> bpy.types.Material:
-    """The material to bake on `obj`: `name` from its slots, else the active one (or the first
-    slot's); BakeInputError saying why `obj` cannot be baked, or naming its slots."""
-    from .operators.checks import why_not_bakeable
-
-    reason = why_not_bakeable(obj)
-    if reason:
-        raise BakeInputError(reason)
-    if name is None:
-        return obj.active_material or next(s.material for s in obj.material_slots if s.material)
-    return slot_material(obj, name)
 
 
 def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
@@ -196,7 +139,7 @@ def layered_normal_warnings(material: bpy.types.Material) -> list[str]:
 
 class TextureBakeJob(SlicedJob):
     """One bake (a map, or every map of a PBR set), driven in time slices or run to the end
-    (job_base.SlicedJob: step, run, cancel, result)."""
+    (jobs.base.SlicedJob: step, run, cancel, result)."""
 
     def __init__(self, request: BakeRequest) -> None:
         self.request = request
@@ -266,7 +209,7 @@ class TextureBakeJob(SlicedJob):
     def _file_stem(self, stem: str) -> str:
         return f"{safe_name(self.material.name)}_{stem}"
 
-    # driving (job_base.SlicedJob calls these) ---------------------------------------
+    # driving (jobs.base.SlicedJob calls these) ---------------------------------------
     def _failure(self, exc: Exception) -> Outcome | None:
         if isinstance(exc, (BakeInputError, ValueError, OSError)):
             self._discard_written()
@@ -379,7 +322,7 @@ def _light(result):
 
 
 def _create_image(result, name: str):
-    from .bake.blender_images import create_image
+    from ..blender.images import create_image
 
     texture = result.files.get("texture")
     if texture:  # the saved EXR, so the datablock and the file are the same image
@@ -410,7 +353,3 @@ def bake_warnings(stats: dict) -> list[str]:
             *(w for m in maps.values() if isinstance(m, dict) for w in m.get("warnings", []))]
 
 
-def safe_name(name: str, fallback: str = "material") -> str:
-    """A file-name stem from a datablock name: no path separators or dots that climb."""
-    keep = "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
-    return keep.strip("_") or fallback

@@ -22,7 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from ..shader_nodes import evaluate, ir, mesh
+from ..shader_nodes import ir, mesh
+from ..shader_nodes.mesh import pixel_centres
+from ..shader_nodes.program import Context
 from . import shading
 from .camera_plane import CameraGrid
 
@@ -116,30 +118,6 @@ class LightFieldSampler:
         self.point_samples = 0
         self._probe()
 
-    @classmethod
-    def from_object(cls, obj: Any, scene: Any = None, grid: CameraGrid | None = None,
-                    lighting: shading.Lighting | None = None, material: Any = None,
-                    uv_map: str | None = None, target: str = "emit", **grid_kw
-                    ) -> LightFieldSampler:
-        """From a bpy mesh object: its material's Surface, the scene's lights and world,
-        and a grid through the scene camera focused at the object (unless given)."""
-        import bpy
-
-        from .. import api
-        from ..shader_nodes import translate
-
-        scene = scene or bpy.context.scene
-        shading.ensure_registered()
-        material = api._resolve_material(obj, material)
-        graph = translate.translate(material, target)
-        data = translate.extract_mesh(obj, material, uv_map)
-        if grid is None:
-            from .camera_plane import grid_from_scene
-
-            grid = grid_from_scene(scene, target=obj, **grid_kw)
-        lighting = lighting or shading.lighting_from_scene(scene)
-        return cls(graph, data, grid, lighting)
-
     @property
     def channels(self) -> int:
         return self.program.channels
@@ -158,7 +136,7 @@ class LightFieldSampler:
         self._run(_arithmetic("point"), np.zeros(1, dtype=np.int64), x, x)
 
     # ----------------------------------------------------------------- evaluation
-    def context(self, ar: Any, tri: np.ndarray, u, v, s, t) -> evaluate.Context:
+    def context(self, ar: Any, tri: np.ndarray, u, v, s, t) -> Context:
         ctx = self.domain.context(ar, tri, u, v,
                                   object_info={"lf:ambient": tuple(self.lighting.ambient)})
         c0, ks, kt = self.c0, self.ks, self.kt
@@ -197,8 +175,6 @@ class LightFieldSampler:
 
     def view_texture(self, view: int, resolution: int, offset=(0.5, 0.5)) -> np.ndarray:
         """Point-evaluated UV texture of one view: (res, res, C), row 0 at v = 0."""
-        from ..oracle import pixel_centres  # plain numpy helper
-
         s, t = self.grid.grid_coords()[view]
         uv = pixel_centres(resolution, resolution, offset)
         x = np.concatenate([uv, np.tile([[s, t]], (len(uv), 1))], axis=1)

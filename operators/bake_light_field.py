@@ -1,7 +1,7 @@
-"""`affine_bake.bake_light_field`: the light field of the active mesh (a grid of camera views,
-issue #7), modal in the UI (a timer drives lightfield_job.LightFieldJob in slices, Esc
-cancels) and synchronous in background mode; `affine_bake.preview_light_field` toggles the
-EEVEE preview that follows the camera (lightfield.preview).
+"""`affine_bake.bake_light_field`: the light field of the active mesh (a grid of camera views),
+modal in the UI (a timer drives jobs.lightfield.LightFieldJob in slices, Esc cancels) and
+synchronous in background mode; `affine_bake.preview_light_field` toggles the EEVEE preview
+that follows the camera (blender.lightfield_preview).
 
 Nothing in the scene changes on failure or cancel: the job writes into a staging folder
 moved into place at the end, the EEVEE view renders restore the scene after themselves,
@@ -28,7 +28,7 @@ class AFFINE_BAKE_OT_bake_light_field(ModalBakeOperator, bpy.types.Operator):
 
     @classmethod
     def make_job(cls, context):
-        from ..lightfield_job import LightFieldJob
+        from ..jobs.lightfield import LightFieldJob
 
         return LightFieldJob.from_scene(context.scene, context.active_object)
 
@@ -46,6 +46,6 @@ class AFFINE_BAKE_OT_preview_light_field(PreviewToggleOperator, bpy.types.Operat
 
     @staticmethod
     def toggler():
-        from ..lightfield.preview import LightFieldPreviewError, toggle
+        from ..blender.lightfield_preview import LightFieldPreviewError, toggle
 
         return toggle, LightFieldPreviewError

@@ -21,7 +21,7 @@ class AFFINE_BAKE_OT_bake_texture(ModalBakeOperator, bpy.types.Operator):
 
     @classmethod
     def make_job(cls, context):
-        from ..jobs import TextureBakeJob
+        from ..jobs.texture import TextureBakeJob
 
         return TextureBakeJob.from_scene(context.scene, context.active_object)
 

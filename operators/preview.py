@@ -30,7 +30,7 @@ class PreviewToggleOperator(PollReason):
         reason = super().poll_reason(context)
         if reason:
             return reason
-        from ..preview import has_preview_material
+        from ..blender.preview import has_preview_material
 
         if not getattr(context.scene.affine_bake, cls.stats_prop) \
                 and not has_preview_material(context.active_object):
@@ -57,6 +57,6 @@ class AFFINE_BAKE_OT_preview(PreviewToggleOperator, bpy.types.Operator):
 
     @staticmethod
     def toggler():
-        from ..preview import PreviewError, toggle_preview
+        from ..blender.preview import PreviewError, toggle_preview
 
         return toggle_preview, PreviewError

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .evaluate import Context
+from .program import Context
 
 # Cycles interpolates attributes in float32 from float32 barycentrics: widen every
 # interpolated attribute by this much relative to its largest corner magnitude.
@@ -528,3 +528,12 @@ def _expand_ranges(i0: np.ndarray, i1: np.ndarray, g: int) -> tuple[np.ndarray, 
     cx = i0[item, 0] + k % ww
     cy = i0[item, 1] + k // ww
     return item, cy * g + cx
+
+
+def pixel_centres(width: int, height: int | None = None, offset=(0.5, 0.5)) -> np.ndarray:
+    """UV coordinates of texel centres, row-major from v = 0 upward: (H*W, 2)."""
+    height = height or width
+    u = (np.arange(width) + offset[0]) / width
+    v = (np.arange(height) + offset[1]) / height
+    uu, vv = np.meshgrid(u, v)
+    return np.stack([uu.ravel(), vv.ravel()], axis=1)

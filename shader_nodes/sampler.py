@@ -1,15 +1,6 @@
-"""The public API: sample a material's bake target on a mesh object, at points or with
-guaranteed bounds over UV boxes.
-
-    from affine_bake import api
-    s = api.Sampler(obj, target="emit")          # or "Node Name:Input Name"
-    s.channels                                   # 3 for colours/vectors, 1 for floats
-    s.points(uv)                                 # (N, 2) -> (N, channels); NaN off the mesh
-    lo, hi = s.bounds(uv_lo, uv_hi, method="aa") # each (N, channels); NaN where no face
-    lo, hi, w = s.bounds(uv_lo, uv_hi, "aa", return_axis_weights=True)  # w (N, 2)
-    mlo, mhi = s.mean_bounds(uv_lo, uv_hi, "aa") # bounds on the mean over each box
-    s.uv_island_bboxes()                         # (I, 4) umin, vmin, umax, vmax
-    s.target, s.name, s.is_colour
+"""A material's bake target on a mesh, compiled once and sampled many times: at points, or
+with guaranteed bounds over UV boxes (pointwise, and on each box's mean). No bpy: built
+from a plain `ir.Graph` and `mesh.MeshData` (`api.Sampler` builds them from a Blender object).
 """
 
 from __future__ import annotations
@@ -18,21 +9,20 @@ from typing import Any
 
 import numpy as np
 
-from .shader_nodes import evaluate, ir, mesh, translate
-from .shader_nodes.errors import BakeInputError
-from .shader_nodes.evaluate import _join, _runs
-from .shader_nodes.nodes import bump
+from . import ir, mesh
+from .program import Program, compile_graph
+from .tape import Simplifier, Tape, join_by_region, region_runs
 
 METHODS = ("aa", "raa", "ia")
 
 
 def _arithmetic(name: str) -> Any:
-    from .aa_core import arithmetic
+    from ..aa_core import arithmetic
 
     return arithmetic(name)
 
 
-def _range_checked(program: evaluate.Program) -> bool:
+def _range_checked(program: Program) -> bool:
     """Whether a node may refuse depending on a linked input's range (its function's
     ``range_checked_inputs``, e.g. a Noise Detail): such a refusal must come at
     construction, not from the first bounds() of a bake."""
@@ -43,80 +33,38 @@ def _range_checked(program: evaluate.Program) -> bool:
     return False
 
 
-def _resolve_material(obj: Any, material: Any) -> Any:
-    import bpy
-
-    if isinstance(material, str):
-        found = bpy.data.materials.get(material)
-        if found is None:
-            raise BakeInputError(f"no material named {material!r}")
-        material = found
-    if material is None:
-        material = obj.active_material
-        if material is None:
-            mats = [s.material for s in obj.material_slots if s.material is not None]
-            material = mats[0] if mats else None
-    if material is None:
-        raise BakeInputError(f"object {obj.name!r} has no material; assign one to bake")
-    if obj.material_slots and not translate.material_slots_of(obj, material):
-        raise BakeInputError(f"material {material.name!r} is not in any material slot of "
-                             f"object {obj.name!r}")
-    return material
-
-
 class Sampler:
-    """A material's bake target on one mesh object, compiled once, sampled many times.
+    """A bake target over a mesh domain; every unsupported node or setting raises here,
+    before any sampling.
 
-    obj: a mesh object (its evaluated mesh: modifiers and transform applied).
-    target: "emit" (the emission Cycles' EMIT bake sees) or "Node Name:Input Name".
-    material: a Material or its name; default the object's active material. Only faces
-    using it are sampled. uv_map: the UV map `uv` coordinates refer to (default: the active
-    UV map, as Blender's bake).
-    Every unsupported node or setting raises here, before any sampling.
-
+    target: "emit" or "Node Name:Input Name" (default: the one recorded in the graph's
+    target node, else "emit"); name: the default file stem of a bake.
     ``simplify`` (default True): ``bounds(..., tape=...)`` evaluates each box with the
-    program simplified by what was decided over its parent box (see evaluate.Simplifier).
+    program simplified by what was decided over its parent box (see tape.Simplifier).
     """
 
     simplify: bool = True
 
-    def __init__(self, obj: Any, target: str = "emit", material: Any = None,
-                 uv_map: str | None = None):
-        if obj is None or getattr(obj, "type", None) != "MESH":
-            name = getattr(obj, "name", obj)
-            raise BakeInputError(f"object {name!r} is not a mesh (type "
-                                 f"{getattr(obj, 'type', None)!r}); select a mesh object")
-        self.object = obj
-        self.material = _resolve_material(obj, material)
-        base, tangent = bump.split_tangent_target(target)
-        self.graph: ir.Graph = translate.translate(self.material, base)
-        if tangent:  # "Node:Normal@tangent": the tangent-space bake colour of that normal
-            bump.wrap_tangent_space(self.graph)
-        self.program = evaluate.compile_graph(self.graph)
-        self.domain = mesh.MeshDomain(translate.extract_mesh(obj, self.material, uv_map))
-        self.target = target
-        self.name = f"{obj.name}_{self.material.name}"
-        self._setup()
-
-    @classmethod
-    def from_parts(cls, graph: ir.Graph, data: mesh.MeshData,
-                   target: str | None = None) -> Sampler:
-        """A sampler over a plain graph and mesh (no bpy): for stored or synthetic cases.
-        ``target`` defaults to the one recorded in the graph's target node ("emit")."""
-        self = cls.__new__(cls)
-        self.object, self.material, self.graph = None, None, graph
-        self.program = evaluate.compile_graph(graph)
+    def __init__(self, graph: ir.Graph, data: mesh.MeshData, target: str | None = None,
+                 name: str | None = None):
+        self.graph = graph
+        self.program = compile_graph(graph)
         self.domain = mesh.MeshDomain(data)
         sink = graph.nodes.get(graph.target.node) if graph.target else None
         recorded = sink.props.get("target") if sink is not None else None
         self.target = target or recorded or "emit"
         parts = [p for p in (data.name, graph.material) if p]
-        self.name = "_".join(parts) if parts else "bake"
+        self.name = name or ("_".join(parts) if parts else "bake")
         self._setup()
-        return self
+
+    @classmethod
+    def from_parts(cls, graph: ir.Graph, data: mesh.MeshData,
+                   target: str | None = None) -> Sampler:
+        """A sampler over a plain graph and mesh, e.g. a JSON-stored graph."""
+        return Sampler(graph, data, target)
 
     def _setup(self) -> None:
-        self.simplifier = evaluate.Simplifier(self.program)
+        self.simplifier = Simplifier(self.program)
         self._probe()
 
     @property
@@ -166,7 +114,7 @@ class Sampler:
 
     def bounds(self, uv_lo: np.ndarray, uv_hi: np.ndarray, method: str = "aa",
                chunk: int = 4096, return_axis_weights: bool = False,
-               tape: evaluate.Tape | None = None, return_tape: bool = False,
+               tape: Tape | None = None, return_tape: bool = False,
                return_mean: bool = False):
         """Bounds of the target over each UV box [uv_lo, uv_hi] (each (N, 2)): (lo, hi),
         each (N, channels), containing the target's value at every point of the box that
@@ -230,7 +178,7 @@ class Sampler:
         return geo
 
     def _evaluate(self, uv_lo, uv_hi, method: str, chunk: int, weights: bool, mean: bool,
-                  tape: evaluate.Tape | None, want_tape: bool) -> dict:
+                  tape: Tape | None, want_tape: bool) -> dict:
         if method not in METHODS:
             raise ValueError(f"method {method!r} is not one of {METHODS}")
         uv_lo = np.asarray(uv_lo, dtype=np.float64).reshape(-1, 2)
@@ -244,7 +192,7 @@ class Sampler:
         simp = self.simplifier
         use_tape = self.simplify and (tape is not None or want_tape)
         if tape is None or not self.simplify:
-            tape = evaluate.Tape.none(n)
+            tape = Tape.none(n)
         psig = tape.sig[region]
         if mean:
             npairs = np.bincount(region, minlength=n)
@@ -271,16 +219,16 @@ class Sampler:
                 target, trace = simp.run(ar, ctx, plan, vals, inputs=(u, v),
                                          trace=use_tape)
                 forms = list(target) if self.channels == 3 else [target]
-                runs = _runs(reg)  # pairs are sorted by region within a group
+                runs = region_runs(reg)  # pairs are sorted by region within a group
                 for k, form in enumerate(forms):
                     blo, bhi = ar.bounds(form)
                     blo, bhi = np.broadcast_to(blo, (m,)), np.broadcast_to(bhi, (m,))
-                    _join(np.minimum, lo[:, k], reg, blo, runs)
-                    _join(np.maximum, hi[:, k], reg, bhi, runs)
+                    join_by_region(np.minimum, lo[:, k], reg, blo, runs)
+                    join_by_region(np.maximum, hi[:, k], reg, bhi, runs)
                     if mean:
                         flo, fhi = _mean_of_form(ar, form, u, v, blo, bhi, single[rows])
-                        _join(np.minimum, mlo[:, k], reg, flo, runs)
-                        _join(np.maximum, mhi[:, k], reg, fhi, runs)
+                        join_by_region(np.minimum, mlo[:, k], reg, flo, runs)
+                        join_by_region(np.maximum, mhi[:, k], reg, fhi, runs)
                         if multi is not None:
                             multi["lo"][rows, k], multi["hi"][rows, k] = _pair_mean(
                                 form, u, v, blo, bhi, multi["cent"][rows],
@@ -288,7 +236,7 @@ class Sampler:
                 if w is not None:
                     wk = _input_weights(form_list=forms, u=u, v=v, m=m)
                     for axis in (0, 1):
-                        _join(np.maximum, w[:, axis], reg, wk[:, axis], runs)
+                        join_by_region(np.maximum, w[:, axis], reg, wk[:, axis], runs)
                 if use_tape:
                     acc = simp.record(ar, trace, reg, n, acc, (u, v))
         empty = lo > hi
@@ -306,7 +254,7 @@ class Sampler:
             mlo[empty], mhi[empty] = np.nan, np.nan
             out.update(mlo=mlo, mhi=mhi)
         if want_tape:
-            out["tape"] = simp.decide(acc, tape, n) if use_tape else evaluate.Tape.none(n)
+            out["tape"] = simp.decide(acc, tape, n) if use_tape else Tape.none(n)
         return out
 
 
@@ -357,7 +305,7 @@ _HALF_ULP = 2.0**-51  # >= the rounding of the box centre c = fl(lo/2 + hi/2), r
 
 def _affine_parts(form: Any):
     """(c, ids, coef (K, m), err) of an affine form, or None for a plain value."""
-    from .aa_core.affine import Affine
+    from ..aa_core.affine import Affine
 
     if isinstance(form, Affine):
         return form.c, form.ids, form.coef, form.err

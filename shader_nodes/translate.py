@@ -21,9 +21,10 @@ from typing import Any
 import bpy
 import numpy as np
 
-from . import evaluate, ir, mesh, registry
+from . import ir, mesh, registry
 from .errors import BakeInputError, TargetError, UnsupportedNodeError
 from .nodes import load_all
+from .values import CONVERT, TARGET, convert_constant
 
 TARGET_NODE = "affine_bake:Target"
 TEXCOORD_NODE = "affine_bake:TexCoord"
@@ -139,7 +140,7 @@ class _Translator:
         src = self.input_source(root, socket)
         in_type = socket.type
         out_type = "RGBA" if target == "emit" else in_type
-        sink = ir.Node(TARGET_NODE, evaluate.TARGET, props={"target": target},
+        sink = ir.Node(TARGET_NODE, TARGET, props={"target": target},
                        input_types={"Value": in_type}, output_types={"Value": out_type})
         sink.inputs["Value"] = self._input_value(src, in_type, socket)
         self.graph.add(sink)
@@ -214,13 +215,13 @@ class _Translator:
         if src is None or src.type == to_type:
             return src
         if src.link is None:
-            return _Source(None, evaluate.convert_constant(src.value, src.type, to_type),
+            return _Source(None, convert_constant(src.value, src.type, to_type),
                            to_type)
         key = (src.link, to_type)
         name = self._converts.get(key)
         if name is None:
             name = f"affine_bake:Convert{len(self._converts)}"
-            conv = ir.Node(name, evaluate.CONVERT, props={"from": src.type, "to": to_type},
+            conv = ir.Node(name, CONVERT, props={"from": src.type, "to": to_type},
                            inputs={"Value": src.link}, input_types={"Value": src.type},
                            output_types={"Value": to_type})
             self.graph.add(conv)
@@ -463,3 +464,24 @@ def _live(link: Any) -> bool:
     """A link Cycles follows: valid, not muted, and not from an unavailable (hidden by the
     node's settings) output such as Voronoi's W in 2D; Cycles ignores those."""
     return link.is_valid and not link.is_muted and link.from_socket.enabled
+
+
+def resolve_material(obj: Any, material: Any) -> Any:
+    """The Material to bake on `obj`: `material` (or its name), else the active one, else
+    the first slot's; BakeInputError when there is none or it is not on the object."""
+    if isinstance(material, str):
+        found = bpy.data.materials.get(material)
+        if found is None:
+            raise BakeInputError(f"no material named {material!r}")
+        material = found
+    if material is None:
+        material = obj.active_material
+        if material is None:
+            mats = [s.material for s in obj.material_slots if s.material is not None]
+            material = mats[0] if mats else None
+    if material is None:
+        raise BakeInputError(f"object {obj.name!r} has no material; assign one to bake")
+    if obj.material_slots and not material_slots_of(obj, material):
+        raise BakeInputError(f"material {material.name!r} is not in any material slot of "
+                             f"object {obj.name!r}")
+    return material

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from affine_bake import oracle
+from affine_bake.tests.support import oracle
 
 
 @pytest.fixture

@@ -190,7 +190,7 @@ def _bump(ar: Any, nd: ir.Node, inp: dict, ctx: Any) -> dict[str, Any]:
     if program is None:
         h_x = h_y = h_c
     else:
-        from ..evaluate import convert
+        from ..values import convert
 
         h_x, h_y = (convert(ar, program.run(ar, c), program.target_type, "VALUE", ctx.n)
                     for c in (ctx_dx, ctx_dy))
@@ -240,7 +240,7 @@ def tilt_share(sampler: Any, size: tuple[int, int], cap: int = 256) -> float | N
     import copy
 
     from ...aa_core import arithmetic
-    from .. import evaluate
+    from ..program import compile_graph
 
     graph = getattr(sampler, "graph", None)
     names = [k for k, nd in (graph.nodes.items() if graph else ()) if nd.type == TANGENT_NORMAL]
@@ -248,7 +248,7 @@ def tilt_share(sampler: Any, size: tuple[int, int], cap: int = 256) -> float | N
         return None
     graph = copy.deepcopy(graph)
     graph.nodes[names[0]].props["output"] = "tilt"
-    program = evaluate.compile_graph(graph)
+    program = compile_graph(graph)
     w, h = (min(int(x), cap) for x in size)
     uu, vv = np.meshgrid((np.arange(w) + 0.5) / w, (np.arange(h) + 0.5) / h)
     uv = np.stack([uu.ravel(), vv.ravel()], axis=1)

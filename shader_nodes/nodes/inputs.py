@@ -1,5 +1,5 @@
 """Input nodes: geometry and constants, read from the batch's `Context` (see
-evaluate.Context for the attribute names). View-dependent outputs use ctx "I", which for
+program.Context for the attribute names). View-dependent outputs use ctx "I", which for
 a texture bake is Cycles' bake view: from above the surface, along the shading normal."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from ..evaluate import Lazy, Unsupported
 from ..registry import node, props
+from ..values import Lazy, Unsupported
 
 _VIEW = "depends on a camera, which a texture bake does not have"
 

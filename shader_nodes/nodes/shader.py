@@ -16,8 +16,8 @@ import numpy as np
 
 from .. import ir
 from ..errors import UnsupportedOptionError
-from ..evaluate import CONVERT, Closure
 from ..registry import node
+from ..values import CONVERT, Closure
 
 NO_EMISSION_SHADERS = (
     "ShaderNodeBsdfDiffuse", "ShaderNodeBsdfGlossy", "ShaderNodeBsdfAnisotropic",

@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from affine_bake import api, oracle
+from affine_bake import api
 from affine_bake.bake import bake_texture, read_exr
+from affine_bake.tests.support import oracle
 
 RES = 32
 K = 8

@@ -7,10 +7,12 @@ import bpy
 import numpy as np
 import pytest
 
-from affine_bake import api, jobs, oracle
+from affine_bake import api
 from affine_bake.bake import read_exr
+from affine_bake.jobs import texture as jobs
 from affine_bake.shader_nodes.errors import UnsupportedOptionError
 from affine_bake.shader_nodes.nodes import bump
+from affine_bake.tests.support import oracle
 
 RES = 16
 POINT_TOL = 2e-5  # measured: <= 6.6e-6 on the sphere, <= 3.4e-7 on the plane

@@ -16,8 +16,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-import stability_cases as sc  # noqa: E402
-import stability_util as su  # noqa: E402
+from affine_bake.tests.support import stability_cases as sc  # noqa: E402
+from affine_bake.tests.support import stability_util as su  # noqa: E402
 
 TIME_LIMIT = 10.0  # s per bounds call of ≤ 256 boxes (measured ≤ 0.25 s)
 
@@ -168,7 +168,7 @@ def _brick_squashed_to_zero(nt):
 def test_brick_zero_width_matches_cycles():
     """Brick width 0 (squash 0): Cycles keeps x = px + offset and bakes mortar (Fac 1);
     found by test_random_graphs (points were 0 from 0 * NaN), fixed in brick.py."""
-    import cycles_check
+    from affine_bake.tests.support import cycles_check
 
     obj = su.fresh_plane()
     su.emit_material(obj, _brick_squashed_to_zero)
@@ -187,7 +187,7 @@ def test_brick_zero_row_height_matches_cycles():
     """Row Height 0: Cycles' row is int(floor(py / 0)) = INT_MIN and y = py - 0 · row = py,
     so everything is mortar (Fac 1); points match Cycles and every method's bounds hold
     both the points and Cycles' samples (found by test_random_graphs, IR-direct)."""
-    import cycles_check
+    from affine_bake.tests.support import cycles_check
 
     obj = su.fresh_plane()
     su.emit_material(obj, _brick_zero_row_height)

@@ -15,9 +15,9 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-import stability_cases as sc  # noqa: E402
-import stability_util as su  # noqa: E402
-from stability_util import texture, uv_vector  # noqa: E402
+from affine_bake.tests.support import stability_cases as sc  # noqa: E402
+from affine_bake.tests.support import stability_util as su  # noqa: E402
+from affine_bake.tests.support.stability_util import texture, uv_vector  # noqa: E402
 
 HIGH = {
     "noise_5000": sc.texture_scaled("ShaderNodeTexNoise", 5000.0, "Color"),

@@ -13,12 +13,11 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-import stability_cases as sc  # noqa: E402
-import stability_util as su  # noqa: E402
-from stability_util import math, texture, uv_components, uv_vector  # noqa: E402
-
-from affine_bake import oracle  # noqa: E402
 from affine_bake.shader_nodes.errors import BakeInputError  # noqa: E402
+from affine_bake.tests.support import oracle  # noqa: E402
+from affine_bake.tests.support import stability_cases as sc  # noqa: E402
+from affine_bake.tests.support import stability_util as su  # noqa: E402
+from affine_bake.tests.support.stability_util import math, texture, uv_components, uv_vector  # noqa: E402
 
 
 def noise_object(nt):

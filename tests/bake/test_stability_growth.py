@@ -15,10 +15,9 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-import stability_cases as sc  # noqa: E402
-import stability_util as su  # noqa: E402
-
 from affine_bake.aa_core import arithmetic  # noqa: E402
+from affine_bake.tests.support import stability_cases as sc  # noqa: E402
+from affine_bake.tests.support import stability_util as su  # noqa: E402
 
 
 def _sampler(build):
@@ -126,7 +125,7 @@ def test_memory_linear_not_explosive():
 
 
 def test_memory_flat_in_graph_size():
-    """Each value is dropped after its last reader (evaluate.Liveness), so AA memory does
+    """Each value is dropped after its last reader (Liveness), so AA memory does
     not grow with the graph: measured 3 -> 5 MiB traced from 10 to 40 reuse steps at 1056
     pairs (was 90 -> 410 MiB from 20 to 80 steps before liveness). With a tape recorded,
     each traced value is kept only as its bounds: O(nodes × boxes), without the symbols."""

@@ -14,11 +14,10 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-import stability_cases as sc  # noqa: E402
-import stability_util as su  # noqa: E402
-from stability_util import math, uv_components  # noqa: E402
-
 from affine_bake.aa_core import arithmetic  # noqa: E402
+from affine_bake.tests.support import stability_cases as sc  # noqa: E402
+from affine_bake.tests.support import stability_util as su  # noqa: E402
+from affine_bake.tests.support.stability_util import math, uv_components  # noqa: E402
 
 # where each case is singular, in u (all cases use x = 2u - 1 or tan(3.2 u))
 SINGULAR_U = {"tan_pole": np.pi / 2 / 3.2}
@@ -214,7 +213,7 @@ def _voronoi_zero_lacunarity(dims: str, feature: str, output: str):
 @pytest.mark.parametrize("dims,feature,output", [("2D", "F1", "Position"),
                                                  ("1D", "SMOOTH_F1", "W")])
 def test_voronoi_zero_lacunarity_matches_cycles(dims, feature, output):
-    import cycles_check
+    from affine_bake.tests.support import cycles_check
 
     obj = su.fresh_plane()
     su.emit_material(obj, _voronoi_zero_lacunarity(dims, feature, output))

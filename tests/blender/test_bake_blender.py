@@ -7,8 +7,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from affine_bake import oracle  # noqa: E402
 from affine_bake.bake import bake_texture  # noqa: E402
+from affine_bake.tests.support import oracle  # noqa: E402
 
 api = pytest.importorskip("affine_bake.api")
 
@@ -65,7 +65,7 @@ def test_bpy_loads_exr_and_png(plane_bake):
 
 
 def test_create_image_datablock(plane_bake):
-    from affine_bake.bake.blender_images import create_image
+    from affine_bake.blender.images import create_image
 
     _, r = plane_bake
     img = create_image(r, "baked")

@@ -12,8 +12,12 @@ import numpy as np
 import pytest
 
 import affine_bake
-from affine_bake import cli, jobs, oracle, preview
+from affine_bake import cli
 from affine_bake.bake import BakeCancelled, read_exr
+from affine_bake.blender import preview
+from affine_bake.jobs import texture as jobs
+from affine_bake.jobs.scene import MEMORY_SHARE, available_memory, memory_estimate
+from affine_bake.tests.support import oracle, scenes
 
 RES = 32
 
@@ -25,41 +29,9 @@ def registered():
     affine_bake.unregister()
 
 
-def _gradient_plane(name: str = "Grad"):
-    """A plane whose emission is a smooth function of UV (cheap to bake and certify)."""
-    obj = oracle.add_plane()
-    mat, colour = oracle.emission_material(name)
-    nt = mat.node_tree
-    coords = nt.nodes.new("ShaderNodeTexCoord")
-    sep = nt.nodes.new("ShaderNodeSeparateXYZ")
-    mul = nt.nodes.new("ShaderNodeMath")
-    mul.operation = "MULTIPLY"
-    comb = nt.nodes.new("ShaderNodeCombineXYZ")
-    nt.links.new(coords.outputs["UV"], sep.inputs["Vector"])
-    nt.links.new(sep.outputs["X"], mul.inputs[0])
-    nt.links.new(sep.outputs["Y"], mul.inputs[1])
-    nt.links.new(mul.outputs["Value"], comb.inputs["X"])
-    nt.links.new(sep.outputs["Y"], comb.inputs["Y"])
-    nt.links.new(comb.outputs["Vector"], colour)
-    obj.data.materials.append(mat)
-    return obj, mat
-
-
-def _request(obj, out_dir, **kw):
-    base = dict(object_name=obj.name, resolution=RES, tolerance=1.0 / 64, out_dir=str(out_dir))
-    return jobs.BakeRequest(**(base | kw))
-
-
-def _scene_state():
-    """What a cancelled or failed bake must leave untouched."""
-    return (sorted(bpy.data.images.keys()), sorted(bpy.data.materials.keys()),
-            {o.name: [s.material.name if s.material else None for s in o.material_slots]
-             for o in bpy.data.objects})
-
-
 def test_job_bakes_files_and_images_matching_cycles(scene, tmp_path):
-    obj, mat = _gradient_plane()
-    outcome = jobs.TextureBakeJob(_request(obj, tmp_path)).run()
+    obj, mat = scenes.gradient_plane()
+    outcome = jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path)).run()
     assert outcome.error is None
     stats = outcome.stats
     assert stats["resolution"] == [RES, RES]
@@ -88,7 +60,7 @@ def test_operator_poll_says_why(scene, registered):
 
 
 def test_operator_bakes_and_stores_stats_on_scene(scene, registered, tmp_path):
-    obj, _ = _gradient_plane()
+    obj, _ = scenes.gradient_plane()
     settings = bpy.context.scene.affine_bake
     settings.output_dir = str(tmp_path)
     settings.auto_resolution = False
@@ -101,39 +73,39 @@ def test_operator_bakes_and_stores_stats_on_scene(scene, registered, tmp_path):
 
 
 def test_operator_reports_bad_output_folder_without_changing_scene(scene, registered, tmp_path):
-    _gradient_plane()
+    scenes.gradient_plane()
     blocker = tmp_path / "file"
     blocker.write_text("x")
     bpy.context.scene.affine_bake.output_dir = str(blocker)
-    before = _scene_state()
+    before = scenes.scene_state()
     with pytest.raises(RuntimeError, match="is a file"):
         bpy.ops.affine_bake.bake_texture()
-    assert _scene_state() == before
+    assert scenes.scene_state() == before
 
 
 @pytest.mark.parametrize("steps", [0, 1, 3])
 def test_cancel_leaves_scene_and_folder_as_before(scene, tmp_path, steps):
-    obj, _ = _gradient_plane()
-    before = _scene_state()
-    job = jobs.TextureBakeJob(_request(obj, tmp_path / "out"))
+    obj, _ = scenes.gradient_plane()
+    before = scenes.scene_state()
+    job = jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path / "out"))
     for _ in range(steps):
         job.step(0.01)
     job.cancel()
     with pytest.raises(BakeCancelled):
         job.run()
-    assert _scene_state() == before
+    assert scenes.scene_state() == before
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
 def test_existing_outputs_are_refused_before_any_work(scene, tmp_path):
-    obj, _ = _gradient_plane()
-    jobs.TextureBakeJob(_request(obj, tmp_path)).run()
+    obj, _ = scenes.gradient_plane()
+    jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path)).run()
     with pytest.raises(jobs.BakeInputError, match="already exists"):
-        jobs.TextureBakeJob(_request(obj, tmp_path))
+        jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path))
 
 
 def test_preview_uses_a_copy_and_toggle_restores(scene, registered, tmp_path):
-    obj, mat = _gradient_plane()
+    obj, mat = scenes.gradient_plane()
     settings = bpy.context.scene.affine_bake
     settings.output_dir = str(tmp_path)
     settings.auto_resolution = False
@@ -151,7 +123,7 @@ def test_preview_uses_a_copy_and_toggle_restores(scene, registered, tmp_path):
 
 
 def test_undo_after_bake_removes_its_images(scene, registered, tmp_path):
-    _gradient_plane()
+    scenes.gradient_plane()
     settings = bpy.context.scene.affine_bake
     settings.output_dir = str(tmp_path)
     settings.auto_resolution = False
@@ -167,7 +139,7 @@ def test_undo_after_bake_removes_its_images(scene, registered, tmp_path):
 
 @pytest.fixture
 def saved_blend(scene, tmp_path):
-    obj, _ = _gradient_plane()
+    obj, _ = scenes.gradient_plane()
     path = tmp_path / "scene.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
     return path, obj.name
@@ -218,7 +190,7 @@ def test_headless_rejects_a_file_that_is_not_blend(tmp_path, capsys):
 
 
 def test_blender_cli_command_runs_on_the_open_file(scene, registered, tmp_path, capsys):
-    obj, _ = _gradient_plane()
+    obj, _ = scenes.gradient_plane()
     code = cli._blender_cli(["bake", "--object", obj.name, "--resolution", str(RES),
                              "--out", str(tmp_path), "--quiet"])
     assert code == 0, capsys.readouterr().err
@@ -226,7 +198,7 @@ def test_blender_cli_command_runs_on_the_open_file(scene, registered, tmp_path, 
 
 
 def test_pbr_set_bakes_linked_inputs_and_records_constants(scene, tmp_path):
-    obj, mat = _gradient_plane("PBR")
+    obj, mat = scenes.gradient_plane("PBR")
     nt = mat.node_tree
     emission = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeEmission")
     source = emission.inputs["Color"].links[0].from_socket
@@ -237,7 +209,7 @@ def test_pbr_set_bakes_linked_inputs_and_records_constants(scene, tmp_path):
     rough = nt.nodes.new("ShaderNodeValue")
     rough.outputs[0].default_value = 0.35
     nt.links.new(rough.outputs[0], bsdf.inputs["Roughness"])
-    outcome = jobs.TextureBakeJob(_request(obj, tmp_path, target="pbr")).run()
+    outcome = jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path, target="pbr")).run()
     assert outcome.error is None
     maps = outcome.stats["maps"]
     assert set(maps) == {"base_color", "roughness"}
@@ -249,18 +221,18 @@ def test_pbr_set_bakes_linked_inputs_and_records_constants(scene, tmp_path):
 
 
 def test_memory_estimate_refuses_a_bake_too_large_for_this_machine(scene, tmp_path):
-    obj, _ = _gradient_plane()
-    need = jobs.memory_estimate(65536, 3)
-    assert need > jobs.available_memory()
+    obj, _ = scenes.gradient_plane()
+    need = memory_estimate(65536, 3)
+    assert need > available_memory()
     with pytest.raises(jobs.BakeInputError, match="GiB"):
-        jobs.TextureBakeJob(_request(obj, tmp_path, resolution=65536))
+        jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path, resolution=65536))
     # 8192² RGB fits this 24 GB machine when it is otherwise idle (the check itself uses
     # what is free now, so compare with physical memory, not with today's load)
     physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    assert jobs.memory_estimate(8192, 3) < jobs.MEMORY_SHARE * physical
+    assert memory_estimate(8192, 3) < MEMORY_SHARE * physical
 
 
 def test_pack_option_packs_the_baked_images(scene, tmp_path):
-    obj, _ = _gradient_plane()
-    outcome = jobs.TextureBakeJob(_request(obj, tmp_path, pack=True)).run()
+    obj, _ = scenes.gradient_plane()
+    outcome = jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path, pack=True)).run()
     assert outcome.images["emit"].packed_file is not None

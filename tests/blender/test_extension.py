@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from affine_bake import commands
+from affine_bake.cli import extension as commands
 
 ROOT = Path(commands.PACKAGE_ROOT)
 

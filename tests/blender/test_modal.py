@@ -11,12 +11,11 @@ import bpy
 import numpy as np
 import OpenEXR
 import pytest
-import test_bake_glue as tex_scene
-import test_lightfield_cli as lf_scene
 
 import affine_bake
-from affine_bake import jobs, lightfield_job, oracle
 from affine_bake.bake import BakeCancelled, read_exr
+from affine_bake.jobs import lightfield as lightfield_job
+from affine_bake.jobs import texture as jobs
 from affine_bake.operators import modal
 from affine_bake.operators.bake_light_field import (
     AFFINE_BAKE_OT_bake_light_field,
@@ -24,6 +23,9 @@ from affine_bake.operators.bake_light_field import (
 )
 from affine_bake.operators.bake_texture import AFFINE_BAKE_OT_bake_texture
 from affine_bake.operators.preview import AFFINE_BAKE_OT_preview
+from affine_bake.tests.support import oracle, scenes
+
+LF_TOL = 1e-3
 
 SEEDS = (0, 5, 7, 9, 11)  # cancels early, mid-refinement, mid-render and while writing
 OPERATORS = (AFFINE_BAKE_OT_bake_texture, AFFINE_BAKE_OT_bake_light_field)
@@ -107,11 +109,11 @@ def _cancel_at_random_tick(make_job, ticks: int, seed: int, state_of, root) -> i
 
 # the texture bake ---------------------------------------------------------------------------
 def _texture_job(obj, out, **kw) -> jobs.TextureBakeJob:
-    return jobs.TextureBakeJob(tex_scene._request(obj, out, **kw))
+    return jobs.TextureBakeJob(scenes.texture_request(obj, out, **kw))
 
 
 def test_texture_ticks_give_the_outcome_of_run(scene, tmp_path):
-    obj, _ = tex_scene._gradient_plane()
+    obj, _ = scenes.gradient_plane()
     states = _tick_to_end(_texture_job(obj, tmp_path / "ticks"))
     _assert_ticks_well_formed(states)
     ticked = states[-1].outcome
@@ -124,17 +126,17 @@ def test_texture_ticks_give_the_outcome_of_run(scene, tmp_path):
 
 
 def test_texture_cancel_at_a_random_tick_changes_nothing(scene, tmp_path):
-    obj, _ = tex_scene._gradient_plane()
+    obj, _ = scenes.gradient_plane()
     out = tmp_path / "out"
     ticks = len(_tick_to_end(_texture_job(obj, out)))  # a bake already in the folder
     (out / "notes.txt").write_text("the user's")
     for seed in SEEDS:  # re-bake over it, with overwrite, and cancel part way
         _cancel_at_random_tick(lambda: _texture_job(obj, out, overwrite=True), ticks, seed,
-                               tex_scene._scene_state, tmp_path)
+                               scenes.scene_state, tmp_path)
 
 
 def test_texture_failure_ends_with_one_error_and_no_images(scene, tmp_path):
-    obj, _ = tex_scene._gradient_plane()
+    obj, _ = scenes.gradient_plane()
     job, failed = modal.start_job(lambda: _texture_job(obj, tmp_path, target="Nope:Color"))
     assert job is None and failed.done and not failed.succeeded and failed.progress is None
     assert len(failed.messages) == 1 and failed.messages[0][0] == "ERROR"
@@ -145,7 +147,7 @@ def test_texture_failure_ends_with_one_error_and_no_images(scene, tmp_path):
 # the light-field bake -------------------------------------------------------------------------
 def _lf_job(out, **kw) -> lightfield_job.LightFieldJob:
     base = dict(object_name="Plane", out_dir=str(out), grid=(2, 2), baseline=0.1,
-                resolution=8, tolerance=lf_scene.TOL)
+                resolution=8, tolerance=LF_TOL)
     return lightfield_job.LightFieldJob(lightfield_job.LightFieldRequest(**(base | kw)))
 
 
@@ -157,7 +159,7 @@ def _lf_textures(outcome) -> dict:
 
 
 def test_light_field_ticks_give_the_outcome_of_run(tmp_path):
-    lf_scene._build_scene()
+    scenes.glossy_plane_scene()
     states = _tick_to_end(_lf_job(tmp_path / "ticks", views=False))
     _assert_ticks_well_formed(states)
     ticked = states[-1].outcome
@@ -171,14 +173,14 @@ def test_light_field_ticks_give_the_outcome_of_run(tmp_path):
 
 def test_light_field_cancel_at_a_random_tick_changes_nothing(tmp_path):
     """With the EEVEE views: a cancel may land while the scene is set up for rendering."""
-    sc, _ = lf_scene._build_scene()
+    sc, _ = scenes.glossy_plane_scene()
     out = tmp_path / "lf"
     states = _tick_to_end(_lf_job(out, grid=(2, 1)))
     assert any(s.status.startswith("rendering view") for s in states)
     (out / "notes.txt").write_text("the user's")
 
     def scene_state():
-        return lf_scene._state(), sc.camera.name
+        return scenes.scene_state(), sc.camera.name
 
     ran = [_cancel_at_random_tick(lambda: _lf_job(out, grid=(2, 1), overwrite=True),
                                   len(states), seed, scene_state, tmp_path) for seed in SEEDS]
@@ -187,7 +189,7 @@ def test_light_field_cancel_at_a_random_tick_changes_nothing(tmp_path):
 
 
 def test_light_field_bad_input_ends_with_one_error(tmp_path):
-    sc, _ = lf_scene._build_scene()
+    sc, _ = scenes.glossy_plane_scene()
     sc.camera = None
     job, failed = modal.start_job(lambda: _lf_job(tmp_path))
     assert job is None and failed.messages == [("ERROR", failed.status)]
@@ -232,7 +234,7 @@ def test_poll_reasons_say_why_not(scene, registered):
 def test_poll_refuses_while_any_bake_runs(scene, registered, busy):
     """Either bake blocks both: the light field's view renders swap the object's material,
     which a texture bake started meanwhile would read."""
-    tex_scene._gradient_plane()
+    scenes.gradient_plane()
     settings = bpy.context.scene.affine_bake
     assert all(op.poll_reason(bpy.context) is None for op in OPERATORS)
     setattr(settings, busy, True)
@@ -245,7 +247,7 @@ def test_poll_refuses_while_any_bake_runs(scene, registered, busy):
 
 
 def test_preview_poll_needs_a_bake(scene, registered):
-    tex_scene._gradient_plane()
+    scenes.gradient_plane()
     settings = bpy.context.scene.affine_bake
     assert not bpy.ops.affine_bake.preview.poll()
     assert not bpy.ops.affine_bake.preview_light_field.poll()

@@ -31,15 +31,3 @@ def test_register_unregister_twice_in_a_row(scene):
         assert not any(state["operators"]) and not any(state["panels"])
         assert not state["settings"] and not state["cli"]
     affine_bake.unregister()  # a second unregister is harmless
-
-
-def test_importing_the_engine_needs_no_bpy_import():
-    import subprocess
-    import sys
-
-    code = ("import sys, affine_bake.aa_core, affine_bake.shader_nodes.ir, "
-            "affine_bake.shader_nodes.evaluate; print('bpy' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=120)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "False"

@@ -12,7 +12,8 @@ import time
 import bpy
 import pytest
 
-from affine_bake import jobs, oracle
+from affine_bake.jobs import texture as jobs
+from affine_bake.tests.support import oracle
 
 
 def _plane_blend(path, material_name="M", autorun_marker=None):

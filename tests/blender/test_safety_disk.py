@@ -19,8 +19,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from affine_bake import oracle
 from affine_bake.bake import outputs
+from affine_bake.tests.support import oracle
 
 SMALL_FS = "16k"  # 4 pages: six output files cannot fit, however well they compress
 
@@ -82,7 +82,7 @@ def test_cli_on_a_full_tmpfs_says_so_once_and_leaves_nothing(tmp_path):
 FSIZE_SCRIPT = textwrap.dedent("""
     import json, resource, sys
     import bpy
-    from affine_bake import jobs
+    from affine_bake.jobs import texture as jobs
     blend, name, out, limit = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
     bpy.ops.wm.open_mainfile(filepath=blend)
 
@@ -171,7 +171,8 @@ def test_space_error_is_an_oserror_with_the_errno(tmp_path):
 PBR_SCRIPT = textwrap.dedent("""
     import json, os, resource, sys
     import bpy
-    from affine_bake import jobs, oracle
+    from affine_bake.jobs import texture as jobs
+    from affine_bake.tests.support import oracle
     out, mode = sys.argv[1], sys.argv[2]
     oracle.reset_scene()
     obj = oracle.add_plane()

@@ -15,10 +15,12 @@ from pathlib import Path
 import pytest
 from test_safety_disk import _gradient_blend
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 from bench_memory import LAUNCHER  # noqa: E402 - a small parent, so ru_maxrss is the bake's
 
-from affine_bake import jobs, oracle
+from affine_bake.jobs import texture as jobs
+from affine_bake.jobs.scene import MEMORY_SHARE, available_memory, memory_estimate
+from affine_bake.tests.support import oracle
 
 
 def _peak_rss(args: list[str], cwd) -> tuple[int, int]:
@@ -30,8 +32,8 @@ def _peak_rss(args: list[str], cwd) -> tuple[int, int]:
 
 def _too_big(channels: int, **kw) -> int:
     """A size whose estimate exceeds this machine's available memory."""
-    per_texel = jobs.memory_estimate(1024, channels, **kw) / 1024**2
-    return 2 ** math.ceil(math.log2(math.sqrt(jobs.available_memory() / per_texel)) + 1)
+    per_texel = memory_estimate(1024, channels, **kw) / 1024**2
+    return 2 ** math.ceil(math.log2(math.sqrt(available_memory() / per_texel)) + 1)
 
 
 def test_too_large_a_bake_is_refused_before_any_work(scene, tmp_path):
@@ -42,17 +44,17 @@ def test_too_large_a_bake_is_refused_before_any_work(scene, tmp_path):
         jobs.TextureBakeJob(jobs.BakeRequest(object_name=name, resolution=n,
                                              out_dir=str(out)))
     message = str(info.value)
-    need = jobs.memory_estimate(n, 3) / 2**30
+    need = memory_estimate(n, 3) / 2**30
     assert f"{n}²" in message and f"{need:.1f} GiB" in message
     assert "available" in message and "smaller resolution" in message
     fits = int(re.search(r"at most (\d+)²", message).group(1))
-    assert fits < n and jobs.memory_estimate(fits, 3) <= (
-        jobs.MEMORY_SHARE * jobs.available_memory())
+    assert fits < n and memory_estimate(fits, 3) <= (
+        MEMORY_SHARE * available_memory())
     assert not out.exists()
 
 
 def test_cli_refuses_an_impossible_size_with_exit_2(tmp_path):
-    if jobs.memory_estimate(16384, 3) <= jobs.MEMORY_SHARE * jobs.available_memory():
+    if memory_estimate(16384, 3) <= MEMORY_SHARE * available_memory():
         pytest.skip("this machine has the memory for a 16384² bake")
     blend = tmp_path / "s.blend"
     name = _gradient_blend(blend)
@@ -72,7 +74,7 @@ def test_mc_samples_count_in_the_estimate(scene, tmp_path):
     certified bake can do is refused."""
     name = _gradient_blend(tmp_path / "s.blend")
     n = 2048
-    if jobs.memory_estimate(n, 3) > jobs.MEMORY_SHARE * jobs.available_memory():
+    if memory_estimate(n, 3) > MEMORY_SHARE * available_memory():
         pytest.skip("not enough free memory for the comparison")
     samples = 4 * _too_big(3, samples=1) ** 2 // n**2
     jobs.TextureBakeJob(jobs.BakeRequest(object_name=name, resolution=n))  # accepted
@@ -94,11 +96,11 @@ def test_estimate_is_at_least_the_measured_peak(tmp_path, n):
     rc1, peak = _peak_rss([*common, "--resolution", str(n), "--out", str(tmp_path / "b")],
                           tmp_path)
     assert rc0 == 0 and rc1 == 0
-    estimate = jobs.memory_estimate(n, 3)
+    estimate = memory_estimate(n, 3)
     assert peak - base <= estimate, (peak - base, estimate)
     assert estimate <= 4 * (peak - base), (peak - base, estimate)
 
 
 def test_available_memory_is_plausible():
     physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    assert 0 < jobs.available_memory() <= physical
+    assert 0 < available_memory() <= physical

@@ -14,12 +14,12 @@ import json
 
 import bpy
 import pytest
-from test_bake_glue import _gradient_plane
 
 import affine_bake
-from affine_bake import preview
+from affine_bake.blender import preview
 from affine_bake.operators.bake_texture import AFFINE_BAKE_OT_bake_texture
 from affine_bake.operators.preview import AFFINE_BAKE_OT_preview
+from affine_bake.tests.support.scenes import gradient_plane
 
 RES = 16
 AS_A_BUTTON = ("INVOKE_DEFAULT", True)  # execution context, undo: what a UI button does
@@ -49,7 +49,7 @@ def _state() -> dict:
 
 
 def _ready(tmp_path) -> None:
-    _gradient_plane()
+    gradient_plane()
     settings = bpy.context.scene.affine_bake
     settings.output_dir = str(tmp_path)
     settings.auto_resolution = False

@@ -18,39 +18,22 @@ import OpenEXR
 import pytest
 
 import affine_bake
-from affine_bake import cli, headless, lightfield_job, oracle
-from affine_bake.lightfield import camera_plane, refine4d, sampler4d
-from affine_bake.lightfield import preview as lfp
+from affine_bake import cli
+from affine_bake.blender import lightfield_preview as lfp
+from affine_bake.cli import terminal as headless
+from affine_bake.jobs import lightfield as lightfield_job
+from affine_bake.jobs.lightfield import light_field_sampler
+from affine_bake.lightfield import camera_plane, refine4d
+from affine_bake.tests.support import oracle, scenes
 
 RES = 16
 TOL = 1e-3
 
 
-def _build_scene():
-    """A glossy 2 m plane under a Sun, a camera above; render 16² (the EEVEE views)."""
-    oracle.reset_scene()
-    sc = bpy.context.scene
-    obj = oracle.add_plane(2.0, name="Plane")
-    mat = bpy.data.materials.new("Gloss")
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
-    g = nt.nodes.new("ShaderNodeBsdfAnisotropic")
-    g.distribution = "GGX"
-    g.inputs["Roughness"].default_value = 0.3
-    g.inputs["Color"].default_value = (0.8, 0.6, 0.4, 1.0)
-    nt.links.new(g.outputs[0], out.inputs["Surface"])
-    obj.data.materials.append(mat)
-    oracle.add_light_field_rig("Black")
-    sc.render.resolution_x = sc.render.resolution_y = 16
-    bpy.context.view_layer.objects.active = obj
-    return sc, obj
-
-
 @pytest.fixture(scope="module")
 def blend(tmp_path_factory):
     path = tmp_path_factory.mktemp("lf_blend") / "scene.blend"
-    _build_scene()
+    scenes.glossy_plane_scene()
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
     return str(path)
 
@@ -84,7 +67,7 @@ def test_cli_happy_path_files(blend, tmp_path, capsys):
     sc = bpy.context.scene
     grid = camera_plane.grid_from_scene(sc, target=bpy.data.objects["Plane"], num_x=3,
                                         num_y=3, baseline=0.1)
-    s = sampler4d.LightFieldSampler.from_object(bpy.data.objects["Plane"], sc, grid=grid)
+    s = light_field_sampler(bpy.data.objects["Plane"], sc, grid=grid)
     ref = s.view_texture(4, RES)[..., 0]
     assert np.abs(np.flipud(cam4["R"]) - ref).max() <= 2 * TOL
     assert np.all(cam4["A"] == 1.0)
@@ -214,15 +197,8 @@ def registered():
     affine_bake.unregister()
 
 
-def _state():
-    return (sorted(bpy.data.images.keys()), sorted(bpy.data.materials.keys()),
-            sorted(bpy.data.objects.keys()),
-            {o.name: [s.material.name if s.material else None for s in o.material_slots]
-             for o in bpy.data.objects})
-
-
 def test_operator_background_bake_and_preview(registered, tmp_path):
-    sc, obj = _build_scene()
+    sc, obj = scenes.glossy_plane_scene()
     s = sc.affine_bake
     s.lf_grid_x, s.lf_grid_y, s.lf_baseline = 3, 2, 0.1
     s.lf_auto_resolution, s.lf_resolution, s.lf_render_views = False, RES, False
@@ -234,10 +210,10 @@ def test_operator_background_bake_and_preview(registered, tmp_path):
     assert (tmp_path / "op" / "lightfield.exr").is_file()
     assert "Light field 3x2 views" in s.lf_status
     # failure (outputs exist, no overwrite): nothing in the scene changes
-    before = _state()
+    before = scenes.scene_state()
     with pytest.raises(RuntimeError, match="already exists"):
         bpy.ops.affine_bake.bake_light_field()
-    assert _state() == before
+    assert scenes.scene_state() == before
     # the EEVEE preview follows the scene camera; the toggle restores the original
     original = obj.active_material
     nodes_before = sorted(n.name for n in original.node_tree.nodes)
@@ -250,7 +226,7 @@ def test_operator_background_bake_and_preview(registered, tmp_path):
     assert bpy.ops.affine_bake.preview_light_field() == {"FINISHED"}
     assert obj.material_slots[0].material == original
     assert sorted(n.name for n in original.node_tree.nodes) == nodes_before
-    assert _state() == before
+    assert scenes.scene_state() == before
 
 
 def _move_camera(sc, grid, s, t):
@@ -332,9 +308,9 @@ def test_preview_drivers_pick_the_view_under_the_camera(scene):
 
 
 def test_refine_steps_progress_reaches_one_and_matches_refine(scene):
-    sc, obj = _build_scene()
+    sc, obj = scenes.glossy_plane_scene()
     grid = camera_plane.grid_from_scene(sc, target=obj, num_x=2, num_y=2, baseline=0.1)
-    s = sampler4d.LightFieldSampler.from_object(obj, sc, grid=grid)
+    s = light_field_sampler(obj, sc, grid=grid)
     steps = refine4d.refine_steps(s, 8, tolerance=TOL, batch=16)
     fractions = []
     while True:
@@ -350,8 +326,8 @@ def test_refine_steps_progress_reaches_one_and_matches_refine(scene):
 
 
 def test_job_cancel_restores_scene_and_writes_nothing(tmp_path):
-    sc, obj = _build_scene()
-    before = _state()
+    sc, obj = scenes.glossy_plane_scene()
+    before = scenes.scene_state()
     req = lightfield_job.LightFieldRequest(object_name="Plane", out_dir=str(tmp_path / "o"),
                                            grid=(2, 2), resolution=8)
     job = lightfield_job.LightFieldJob(req)
@@ -363,7 +339,7 @@ def test_job_cancel_restores_scene_and_writes_nothing(tmp_path):
     assert obj.material_slots[0].material.name == "_lf_emission"
     assert _tree(tmp_path) != []  # the hidden staging folder
     job.cancel()
-    assert _state() == before and sc.camera.name == "Camera"
+    assert scenes.scene_state() == before and sc.camera.name == "Camera"
     assert _tree(tmp_path) == []
     sc.camera = None
     with pytest.raises(lightfield_job.BakeInputError, match="no camera"):

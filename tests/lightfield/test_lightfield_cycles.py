@@ -6,30 +6,14 @@ from __future__ import annotations
 
 import warnings
 
-import bpy
 import numpy as np
 import pytest
 
-from affine_bake import oracle
-from affine_bake.lightfield import camera_plane, refine4d, sampler4d
+from affine_bake.jobs.lightfield import light_field_sampler
+from affine_bake.lightfield import refine4d
+from affine_bake.tests.support import oracle, scenes
 
 RES = 16
-
-
-def _scene(make_material, grid_n=3, baseline=0.3):
-    oracle.reset_scene()
-    sc = bpy.context.scene
-    obj = oracle.add_plane(2.0)
-    mat = bpy.data.materials.new("LF")
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
-    nt.links.new(make_material(nt).outputs[0], out.inputs["Surface"])
-    obj.data.materials.append(mat)
-    oracle.add_light_field_rig()
-    grid = camera_plane.grid_from_scene(sc, target=obj, num_x=grid_n, num_y=grid_n,
-                                        baseline=baseline)
-    return sc, obj, mat, grid
 
 
 def cycles_view(sc, obj, mat, grid, view, res=RES):
@@ -40,7 +24,7 @@ def cycles_view(sc, obj, mat, grid, view, res=RES):
 def _compare(sc, obj, mat, grid, views=(0, 4, 8)):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        s = sampler4d.LightFieldSampler.from_object(obj, sc, grid=grid)
+        s = light_field_sampler(obj, sc, grid=grid)
     uv = oracle.bake_sample_uvs(RES)
     errs, viol = [], 0
     for view in views:
@@ -65,16 +49,8 @@ def diffuse(nt):
     return n
 
 
-def glossy(nt):
-    n = nt.nodes.new("ShaderNodeBsdfAnisotropic")
-    n.distribution = "GGX"
-    n.inputs["Roughness"].default_value = 0.3
-    n.inputs["Color"].default_value = (0.8, 0.6, 0.4, 1.0)
-    return n
-
-
 def beckmann(nt):
-    n = glossy(nt)
+    n = scenes.glossy(nt)
     n.distribution = "BECKMANN"
     n.inputs["Roughness"].default_value = 0.5
     return n
@@ -101,7 +77,7 @@ def principled_dielectric(nt):
 
 def glossy_multi(nt):
     """Multiscatter GGX (the Glossy default): Cycles' energy compensation, Fss = colour."""
-    n = glossy(nt)
+    n = scenes.glossy(nt)
     n.distribution = "MULTI_GGX"
     n.inputs["Roughness"].default_value = 0.6
     return n
@@ -129,13 +105,13 @@ def principled_multi_metal(nt):
     return n
 
 
-@pytest.mark.parametrize("make, limit", [(diffuse, 1e-5), (glossy, 1e-5), (beckmann, 1e-5),
+@pytest.mark.parametrize("make, limit", [(diffuse, 1e-5), (scenes.glossy, 1e-5), (beckmann, 1e-5),
                                          (principled, 5e-5), (principled_dielectric, 5e-5),
                                          (glossy_multi, 5e-5), (principled_multi, 5e-5),
                                          (principled_multi_dielectric, 5e-5),
                                          (principled_multi_metal, 5e-5)])
 def test_views_match_cycles(make, limit):
-    sc, obj, mat, grid = _scene(make)
+    sc, obj, mat, grid = scenes.light_field_scene(make)
     err, viol, _ = _compare(sc, obj, mat, grid)
     print(f"{make.__name__}: max |ours - Cycles| = {err:.3g}, bound violations = {viol}")
     assert err < limit
@@ -146,10 +122,10 @@ def test_views_match_cycles(make, limit):
 def test_multiscatter_bounds_over_all_views_contain_cycles(make):
     """One 4D box per texel spanning the whole 3 × 3 camera grid: its bound (the energy
     compensation tables enclosed over the N·V range) holds Cycles' value at every view."""
-    sc, obj, mat, grid = _scene(make)
+    sc, obj, mat, grid = scenes.light_field_scene(make)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        s = sampler4d.LightFieldSampler.from_object(obj, sc, grid=grid)
+        s = light_field_sampler(obj, sc, grid=grid)
     uv = oracle.bake_sample_uvs(RES)
     n = len(uv)
     lo4 = np.concatenate([uv - 0.5 / RES, np.zeros((n, 2))], axis=1)
@@ -166,10 +142,10 @@ masked = oracle.glossy_patch_shader  # mostly diffuse; Glossy where u, v > 0.75
 
 
 def test_adaptive_saves_evaluations():
-    sc, obj, mat, grid = _scene(masked, grid_n=9, baseline=0.05)
+    sc, obj, mat, grid = scenes.light_field_scene(masked, grid_n=9, baseline=0.05)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        s = sampler4d.LightFieldSampler.from_object(obj, sc, grid=grid)
+        s = light_field_sampler(obj, sc, grid=grid)
     res, tol = 32, 1e-3
     leaves = refine4d.refine(s, res, tolerance=tol)
     lf = refine4d.regular(leaves, s, res)
@@ -201,10 +177,10 @@ def test_view_dependence_of_a_diffuse_box_at_wide_baseline():
     the masked-out glossy lobe's affine form is unbounded over the wide (s, t) range
     (the former view_dependent_fraction 0.90 at baseline 0.3): the dependence is capped
     by the bound's width."""
-    sc, obj, mat, grid = _scene(masked, grid_n=9, baseline=0.3)
+    sc, obj, mat, grid = scenes.light_field_scene(masked, grid_n=9, baseline=0.3)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        s = sampler4d.LightFieldSampler.from_object(obj, sc, grid=grid)
+        s = light_field_sampler(obj, sc, grid=grid)
     lo, hi, _, dep = s.bounds(np.array([[0.1, 0.1, 0.0, 0.0]]),
                               np.array([[0.2, 0.2, 8.0, 8.0]]), return_dependency=True)
     assert np.all(hi - lo < 1e-4) and np.all(dep <= hi - lo)

@@ -18,7 +18,7 @@ import pytest
 
 from affine_bake.lightfield import refine4d
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 
 import bench_lightfield as B  # noqa: E402
 

@@ -8,10 +8,12 @@ import warnings
 
 import bpy
 import numpy as np
-import test_lightfield_cycles as lfc
 from bpy_extras.object_utils import world_to_camera_view
 
-from affine_bake.lightfield import camera_plane, outputs, refine4d, sampler4d, views
+from affine_bake.blender import lightfield_views as views
+from affine_bake.jobs.lightfield import light_field_sampler
+from affine_bake.lightfield import camera_plane, outputs, refine4d
+from affine_bake.tests.support import scenes
 
 
 def test_camera_plane_layout_and_focus(scene):
@@ -37,10 +39,10 @@ def test_camera_plane_layout_and_focus(scene):
 
 
 def test_outputs_and_eevee(tmp_path):
-    sc, obj, mat, grid = lfc._scene(lfc.glossy, grid_n=2, baseline=0.2)
+    sc, obj, mat, grid = scenes.light_field_scene(scenes.glossy, grid_n=2, baseline=0.2)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        s = sampler4d.LightFieldSampler.from_object(obj, sc, grid=grid)
+        s = light_field_sampler(obj, sc, grid=grid)
     res = 8
     leaves = refine4d.refine(s, res, tolerance=1e-3)
     lf = refine4d.regular(leaves, s, res, dtype=np.float16)

@@ -6,8 +6,9 @@ import bpy
 import numpy as np
 import pytest
 
-from affine_bake import api, oracle
+from affine_bake import api
 from affine_bake.shader_nodes.errors import BakeInputError, TargetError
+from affine_bake.tests.support import oracle
 
 
 def _plane():

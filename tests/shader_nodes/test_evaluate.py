@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 from affine_bake.aa_core import arithmetic
-from affine_bake.shader_nodes import evaluate, ir
+from affine_bake.shader_nodes import ir
 from affine_bake.shader_nodes.errors import UnsupportedNodeError, UnsupportedOptionError
-from affine_bake.shader_nodes.evaluate import Context
+from affine_bake.shader_nodes.program import Context, compile_graph
+from affine_bake.shader_nodes.tape import Simplifier, Tape
+from affine_bake.shader_nodes.values import TARGET, Closure, convert, convert_constant
 
 
 def _ctx(ar, u, v):
@@ -22,14 +24,14 @@ def _uv_graph(target_type: str, sink_type: str) -> ir.Graph:
     g = ir.Graph(material="hand")
     g.add(ir.Node("UV", "ShaderNodeUVMap", props={"uv_map": ""},
                   output_types={"UV": "VECTOR"}))
-    g.add(ir.Node("T", evaluate.TARGET, inputs={"Value": ir.Link("UV", "UV")},
+    g.add(ir.Node("T", TARGET, inputs={"Value": ir.Link("UV", "UV")},
                   input_types={"Value": sink_type}, output_types={"Value": target_type}))
     g.target = ir.Link("T", "Value")
     return g
 
 
 def test_vector_into_float_socket_is_the_mean():
-    prog = evaluate.compile_graph(_uv_graph("VALUE", "VALUE"))
+    prog = compile_graph(_uv_graph("VALUE", "VALUE"))
     ar = arithmetic("point")
     u, v = ar.const(np.array([0.3, 0.9]), 2), ar.const(np.array([0.6, 0.0]), 2)
     out = prog.run(ar, _ctx(ar, u, v))
@@ -40,24 +42,24 @@ def test_vector_into_float_socket_is_the_mean():
 def test_colour_to_float_uses_cycles_luminance():
     ar = arithmetic("point")
     one = ar.const(1.0, 1)
-    lum = evaluate.convert(ar, (one, one * 0.0, one * 0.0), "RGBA", "VALUE", 1)
+    lum = convert(ar, (one, one * 0.0, one * 0.0), "RGBA", "VALUE", 1)
     # Cycles' bake of pure red / green through an implicit conversion (float32 output)
     assert np.allclose(lum, 0.21263912320137024, rtol=2e-7, atol=0)
-    g = evaluate.convert_constant([0.0, 1.0, 0.0, 1.0], "RGBA", "VALUE")
+    g = convert_constant([0.0, 1.0, 0.0, 1.0], "RGBA", "VALUE")
     assert g == pytest.approx(0.7151691317558289, rel=2e-7)
-    assert evaluate.convert_constant(0.5, "VALUE", "RGBA") == [0.5, 0.5, 0.5, 1.0]
-    assert evaluate.convert_constant([1.0, 2.0, 3.0], "VECTOR", "VALUE") == 2.0
+    assert convert_constant(0.5, "VALUE", "RGBA") == [0.5, 0.5, 0.5, 1.0]
+    assert convert_constant([1.0, 2.0, 3.0], "VECTOR", "VALUE") == 2.0
 
 
 def test_float_and_colour_into_shader_become_emission():
     ar = arithmetic("point")
     x = ar.const(2.0, 1)
-    closure = evaluate.convert(ar, x, "VALUE", "SHADER", 1)
-    assert isinstance(closure, evaluate.Closure) and np.allclose(closure.emission, 2.0)
+    closure = convert(ar, x, "VALUE", "SHADER", 1)
+    assert isinstance(closure, Closure) and np.allclose(closure.emission, 2.0)
 
 
 def test_program_runs_in_every_arithmetic_and_bounds_contain_points():
-    prog = evaluate.compile_graph(_uv_graph("RGBA", "RGBA"))
+    prog = compile_graph(_uv_graph("RGBA", "RGBA"))
     lo = np.array([[0.1, 0.2], [0.5, 0.5]])
     hi = np.array([[0.2, 0.4], [0.9, 0.6]])
     for name in ("ia", "aa", "raa"):
@@ -72,16 +74,16 @@ def test_unknown_node_type_is_reported():
     g = _uv_graph("VALUE", "VALUE")
     g.nodes["UV"].type = "ShaderNodeNoSuchThing"
     with pytest.raises(UnsupportedNodeError, match="ShaderNodeNoSuchThing"):
-        evaluate.compile_graph(g)
+        compile_graph(g)
 
 
 def test_unsupported_output_raises_naming_node_when_read():
     g = ir.Graph(material="hand")
     g.add(ir.Node("TC", "ShaderNodeTexCoord", output_types={"Camera": "VECTOR"}))
-    g.add(ir.Node("T", evaluate.TARGET, inputs={"Value": ir.Link("TC", "Camera")},
+    g.add(ir.Node("T", TARGET, inputs={"Value": ir.Link("TC", "Camera")},
                   input_types={"Value": "VECTOR"}, output_types={"Value": "VECTOR"}))
     g.target = ir.Link("T", "Value")
-    prog = evaluate.compile_graph(g)
+    prog = compile_graph(g)
     ar = arithmetic("point")
     with pytest.raises(UnsupportedOptionError, match="TC"):
         prog.run(ar, Context(1, {}))
@@ -91,7 +93,7 @@ def test_cycle_is_an_error():
     g = _uv_graph("VALUE", "VALUE")
     g.nodes["UV"].inputs["X"] = ir.Link("T", "Value")
     with pytest.raises(Exception, match="cycle"):
-        evaluate.compile_graph(g)
+        compile_graph(g)
 
 
 def test_json_round_trip_keeps_links_and_constants():
@@ -115,7 +117,7 @@ def _min_graph() -> ir.Graph:
                   inputs={"Value": ir.Link("Sep", "X"), "Value_001": 0.5, "Value_002": 0.0},
                   input_types={"Value": "VALUE", "Value_001": "VALUE", "Value_002": "VALUE"},
                   output_types={"Value": "VALUE"}))
-    g.add(ir.Node("T", evaluate.TARGET, inputs={"Value": ir.Link("Min", "Value")},
+    g.add(ir.Node("T", TARGET, inputs={"Value": ir.Link("Min", "Value")},
                   input_types={"Value": "VALUE"}, output_types={"Value": "VALUE"}))
     g.target = ir.Link("T", "Value")
     return g
@@ -123,8 +125,8 @@ def _min_graph() -> ir.Graph:
 
 @pytest.mark.parametrize("method", ["ia", "aa", "raa"])
 def test_simplifier_decides_minimum_and_folds_constants(method):
-    prog = evaluate.compile_graph(_min_graph())
-    simp = evaluate.Simplifier(prog)
+    prog = compile_graph(_min_graph())
+    simp = Simplifier(prog)
     assert [name for name, _ in simp.rules] == ["Min"]
     lo = np.array([[0.1, 0.0], [0.6, 0.0], [0.4, 0.0]])
     hi = np.array([[0.2, 1.0], [0.9, 1.0], [0.6, 1.0]])
@@ -132,7 +134,7 @@ def test_simplifier_decides_minimum_and_folds_constants(method):
     u, v = ar.inputs(lo, hi)
     target, trace = simp.run(ar, _ctx(ar, u, v), None)
     acc = simp.record(ar, trace, np.arange(3), 3, None, (u, v))
-    tape = simp.decide(acc, evaluate.Tape.none(3), 3)
+    tape = simp.decide(acc, Tape.none(3), 3)
     assert tape.sig[2] == -1 and tape.sig[0] >= 0 and tape.sig[1] >= 0
     p0, p1 = simp.plan(int(tape.sig[0])), simp.plan(int(tape.sig[1]))
     assert [c for _, _, c, _ in p0.passes] == [0]  # X < 0.5: Minimum = X

@@ -4,11 +4,11 @@ an object transform, two material slots and two UV maps; bounds contain Cycles."
 from __future__ import annotations
 
 import bpy
-import cycles_check
 import numpy as np
 import pytest
 
-from affine_bake import api, oracle
+from affine_bake import api
+from affine_bake.tests.support import cycles_check, oracle
 
 RES = 32
 TEXCOORD = ["Generated", "Normal", "UV", "Object"]

@@ -11,8 +11,7 @@ import os
 import numpy as np
 import pytest
 
-from affine_bake import oracle
-from affine_bake.tests import cycles_check
+from affine_bake.tests.support import cycles_check, oracle
 
 BLEND_MODES = ["MIX", "DARKEN", "MULTIPLY", "BURN", "LIGHTEN", "SCREEN", "DODGE", "ADD",
                "OVERLAY", "SOFT_LIGHT", "LINEAR_LIGHT", "DIFFERENCE", "EXCLUSION", "SUBTRACT",

@@ -20,7 +20,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from affine_bake import oracle
+from affine_bake.tests.support import oracle
 
 REGIONS, PER_REGION = 8, 4
 RES = REGIONS * PER_REGION

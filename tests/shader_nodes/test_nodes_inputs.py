@@ -4,11 +4,10 @@ UV sphere, bounds (ia, aa, raa) containing every Cycles sample."""
 from __future__ import annotations
 
 import bpy
-import cycles_check
 import numpy as np
 import pytest
 
-from affine_bake import oracle
+from affine_bake.tests.support import cycles_check, oracle
 
 RES = 32
 METHODS = ["ia", "aa", "raa"]

@@ -12,10 +12,10 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from affine_bake import oracle  # noqa: E402
 from affine_bake.aa_core import arithmetic  # noqa: E402
 from affine_bake.shader_nodes import ir  # noqa: E402
 from affine_bake.shader_nodes.nodes import noise as nz  # noqa: E402
+from affine_bake.tests.support import oracle  # noqa: E402
 
 RES = 32
 DEFAULTS = {"W": 0.0, "Scale": 5.0, "Detail": 2.0, "Roughness": 0.5, "Lacunarity": 2.0,
@@ -272,7 +272,7 @@ def _api_or_skip():
     ({"noise_dimensions": "2D", "noise_type": "HETERO_TERRAIN"}, {"Offset": 0.5}),
 ])
 def test_noise_through_api(mesh, settings, values):
-    from affine_bake.tests import cycles_check
+    from affine_bake.tests.support import cycles_check
 
     error = _api_or_skip()
     oracle.reset_scene()

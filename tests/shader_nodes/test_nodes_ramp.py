@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from affine_bake.shader_nodes.nodes import ramp
-from affine_bake.tests.test_nodes_color import assert_matches, scene, shaped
+from affine_bake.tests.shader_nodes.test_nodes_color import assert_matches, scene, shaped
 
 INTERPOLATIONS = ["CONSTANT", "LINEAR", "EASE", "CARDINAL", "B_SPLINE"]
 COLOR_MODES = [("RGB", "NEAR"), ("HSV", "NEAR"), ("HSV", "FAR"), ("HSV", "CW"), ("HSV", "CCW"),

@@ -15,7 +15,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from affine_bake import oracle  # noqa: E402
+from affine_bake.tests.support import oracle  # noqa: E402
 
 RES = 32  # bake resolution: point texels, and 16 × 16 regions of 2 × 2 samples for bounds
 REGIONS = 16

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-from affine_bake.tests.test_nodes_color import assert_matches, scene, shaped, sock
+from affine_bake.tests.shader_nodes.test_nodes_color import assert_matches, scene, shaped, sock
 
 MAPPING_TYPES = ["POINT", "TEXTURE", "VECTOR", "NORMAL"]
 TRANSFORMS = [

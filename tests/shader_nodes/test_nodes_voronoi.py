@@ -19,8 +19,7 @@ import json
 import numpy as np
 import pytest
 
-from affine_bake import oracle
-from affine_bake.tests import cycles_check
+from affine_bake.tests.support import cycles_check, oracle
 
 METHODS = ("aa", "raa", "ia")
 TOL = 1e-4

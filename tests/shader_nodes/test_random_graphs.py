@@ -16,13 +16,12 @@ import pytest
 bpy = pytest.importorskip("bpy")
 hypothesis = pytest.importorskip("hypothesis")
 
-import graphgen  # noqa: E402
-import stability_util as su  # noqa: E402
 from hypothesis import HealthCheck, given, note, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from affine_bake import oracle  # noqa: E402
 from affine_bake.shader_nodes.errors import BakeInputError, UnsupportedOptionError  # noqa: E402
+from affine_bake.tests.support import graphgen, oracle  # noqa: E402
+from affine_bake.tests.support import stability_util as su  # noqa: E402
 
 SETTINGS = dict(deadline=None, derandomize=True, print_blob=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
@@ -150,7 +149,7 @@ def _noise_with_constant_detail(nt):
 
 
 def test_varying_octave_input_refused_at_construction(plane):
-    """A range-dependent refusal (api._range_checked: a linked Detail, Roughness, ...)
+    """A range-dependent refusal (sampler._range_checked: a linked Detail, Roughness, ...)
     comes from the Sampler's construction, naming material, node and socket; a linked but
     constant Detail is accepted and bounds hold the points."""
     for _m in list(plane.data.materials):
@@ -201,7 +200,7 @@ def test_principled_emission_cutoff_matches_cycles(plane, colour, strength, emit
     Strength are each linked or a constant (after its constant folding) above
     CLOSURE_WEIGHT_CUTOFF (has_surface_emission). Points match Cycles' bake; every
     method's bounds hold Cycles' samples."""
-    import cycles_check
+    from affine_bake.tests.support import cycles_check
 
     for _m in list(plane.data.materials):
         plane.data.materials.clear()
@@ -245,7 +244,7 @@ def test_rgb_to_bw_weights_match_cycles(plane, node_type):
     """Cycles' rgb_to_y (derived from the OCIO config, nodes/converter.py): pure R, G and B
     through RGB to BW and through an implicit conversion bake to our weights within
     2 float32 ulp, and every method's bound of the constant holds Cycles' sample."""
-    import cycles_check
+    from affine_bake.tests.support import cycles_check
 
     for i in range(3):
         for _m in list(plane.data.materials):

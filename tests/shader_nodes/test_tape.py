@@ -7,9 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from affine_bake import api, oracle
+from affine_bake import api
 from affine_bake.bake import bake_texture
-from affine_bake.shader_nodes.evaluate import Tape
+from affine_bake.shader_nodes.tape import Tape
+from affine_bake.tests.support import oracle
 
 METHODS = ["aa", "raa", "ia"]
 

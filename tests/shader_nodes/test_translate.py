@@ -4,13 +4,14 @@ targets, pruning and errors, each checked by baking the same material with Cycle
 from __future__ import annotations
 
 import bpy
-import cycles_check
 import numpy as np
 import pytest
 
-from affine_bake import api, oracle
-from affine_bake.shader_nodes import evaluate, ir, translate
+from affine_bake import api
+from affine_bake.shader_nodes import ir, translate
 from affine_bake.shader_nodes.errors import BakeInputError, TargetError, UnsupportedNodeError
+from affine_bake.shader_nodes.values import LUMINANCE
+from affine_bake.tests.support import cycles_check, oracle
 
 RES = 16
 
@@ -66,7 +67,7 @@ def test_colour_to_float_is_cycles_luminance(scene):
     nt.links.new(tc.outputs["Generated"], color)
     assert _max_error(obj) < 1e-4
     s = api.Sampler(obj, target="Emission:Strength")
-    expected = np.dot((0.9, 0.1, 0.4), evaluate.LUMINANCE)
+    expected = np.dot((0.9, 0.1, 0.4), LUMINANCE)
     assert np.allclose(s.points([[0.3, 0.3]]), expected, atol=1e-7)
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from affine_bake import oracle
+from affine_bake.tests.support import oracle
 
 
 def point_errors(obj, resolution: int = 32, target: str = "emit", material=None):

@@ -372,7 +372,8 @@ def special_props() -> dict[str, list[dict]]:
 
 def build_ir(draw, max_nodes: int = 10):
     """A random `ir.Graph` (target: emission colour) and a log."""
-    from affine_bake.shader_nodes import evaluate, ir
+    from affine_bake.shader_nodes import ir
+    from affine_bake.shader_nodes.values import TARGET
 
     ch = Chooser(draw)
     sp_all = specs()
@@ -422,7 +423,7 @@ def build_ir(draw, max_nodes: int = 10):
         pool += [(name, o, ty) for o, ty in sp.outputs if ty != "SHADER" and o not in bad]
         log.append(" ".join(entry))
     src = ch.pick(pool[-4:])
-    sink = ir.Node("affine_bake:Target", evaluate.TARGET, props={"target": "emit"},
+    sink = ir.Node("affine_bake:Target", TARGET, props={"target": "emit"},
                    inputs={"Value": ir.Link(src[0], src[1])},
                    input_types={"Value": "SHADER"}, output_types={"Value": "RGBA"})
     g.add(sink)

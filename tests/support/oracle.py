@@ -12,18 +12,11 @@ import time
 import bpy
 import numpy as np
 
+from affine_bake.shader_nodes.mesh import pixel_centres
+
 # Where Cycles' bake puts its single sample inside a texel, in texels from the
 # lower-left corner (measured on a UV gradient: 0.501 and 0.502, not 0.5).
 BAKE_SAMPLE_OFFSET = (0.501, 0.502)
-
-
-def pixel_centres(width: int, height: int | None = None, offset=(0.5, 0.5)) -> np.ndarray:
-    """UV coordinates of texel centres, row-major from v = 0 upward: (H*W, 2)."""
-    height = height or width
-    u = (np.arange(width) + offset[0]) / width
-    v = (np.arange(height) + offset[1]) / height
-    uu, vv = np.meshgrid(u, v)
-    return np.stack([uu.ravel(), vv.ravel()], axis=1)
 
 
 def bake_sample_uvs(width: int, height: int | None = None) -> np.ndarray:

@@ -6,7 +6,14 @@ a plane (UV [0, 1]², object xy [-1, 1]²). Shared by the tests and stability_me
 
 from __future__ import annotations
 
-from stability_util import combine, math, texture, uv_components, uv_vector, vmath
+from affine_bake.tests.support.stability_util import (
+    combine,
+    math,
+    texture,
+    uv_components,
+    uv_vector,
+    vmath,
+)
 
 
 # --------------------------------------------------------------------------- discontinuities

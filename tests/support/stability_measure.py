@@ -15,12 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
+from affine_bake.tests.support import stability_cases as sc  # noqa: E402
+from affine_bake.tests.support import stability_util as su  # noqa: E402
 
-import stability_cases as sc  # noqa: E402
-import stability_util as su  # noqa: E402
-
-IMG = Path(__file__).parent.parent / "docs" / "img"
+IMG = Path(__file__).resolve().parents[2] / "docs" / "img"
 
 
 def _sampler(build):
@@ -157,9 +155,9 @@ def detail() -> None:
 
 def mesh(big: bool) -> None:
     import bpy
-    from stability_util import math, uv_components
 
-    from affine_bake import oracle
+    from affine_bake.tests.support import oracle
+    from affine_bake.tests.support.stability_util import math, uv_components
 
     def cheap(nt):
         u, v = uv_components(nt)

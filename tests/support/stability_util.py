@@ -25,7 +25,7 @@ METHODS = ("aa", "raa", "ia")
 # --------------------------------------------------------------------------- bpy building
 def fresh_plane(size: float = 2.0):
     """An empty scene holding one UV-mapped plane (UV [0, 1]², object xy [-size/2, size/2])."""
-    from affine_bake import oracle
+    from affine_bake.tests.support import oracle
 
     oracle.reset_scene()
     return oracle.add_plane(size)
@@ -34,7 +34,7 @@ def fresh_plane(size: float = 2.0):
 def emit_material(obj, build, name: str = "Stability"):
     """A material Emission(colour = build(nt)) on `obj`; `build(nt)` returns an output
     socket (or None to leave the colour unlinked). Returns the material."""
-    from affine_bake import oracle
+    from affine_bake.tests.support import oracle
 
     mat, color_in = oracle.emission_material(name)
     nt = mat.node_tree
@@ -229,7 +229,7 @@ def assert_sound(meas: Measurement, methods=METHODS) -> None:
 def cycles_violations(obj, method: str, regions: int = 8, per_region: int = 4,
                       target: str = "emit") -> tuple[int, np.ndarray]:
     """Cycles 1-spp samples outside our bounds (tests/cycles_check.bound_violations)."""
-    import cycles_check
+    from affine_bake.tests.support import cycles_check
 
     return cycles_check.bound_violations(obj, method, regions, per_region, target=target)
 
