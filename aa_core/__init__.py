@@ -11,6 +11,8 @@ from .point import PointArithmetic
 from .rounding import ROUND_ABS, ROUND_ABS_TRANS, ROUND_REL
 
 NAMES = ("point", "ia", "aa", "raa")
+RANGE_METHODS = ("aa", "raa", "ia")  # the arithmetics that bound a region (certified)
+BAKE_METHODS = RANGE_METHODS + ("mc",)  # and Monte Carlo point samples (not certified)
 
 
 def arithmetic(name: str, **kw):

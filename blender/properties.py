@@ -12,12 +12,15 @@ from bpy.props import (
     StringProperty,
 )
 
-METHODS = [
-    ("aa", "Affine", "Affine arithmetic: tight certified bounds (recommended)"),
-    ("raa", "Reduced affine", "Fixed-width affine forms: cheaper, a little looser"),
-    ("ia", "Interval", "Interval arithmetic: cheapest per region, loosest bounds"),
-    ("mc", "Monte Carlo", "Stratified point samples per texel, no certified bound"),
-]
+from ..aa_core import BAKE_METHODS, RANGE_METHODS
+
+METHOD_TEXT = {  # (label, tooltip) of each of aa_core.BAKE_METHODS
+    "aa": ("Affine", "Affine arithmetic: tight certified bounds (recommended)"),
+    "raa": ("Reduced affine", "Fixed-width affine forms: cheaper, a little looser"),
+    "ia": ("Interval", "Interval arithmetic: cheapest per region, loosest bounds"),
+    "mc": ("Monte Carlo", "Stratified point samples per texel, no certified bound"),
+}
+METHODS = [(name, *METHOD_TEXT[name]) for name in BAKE_METHODS]
 TARGETS = [
     ("emit", "Emission", "What Cycles' Emit bake computes"),
     ("pbr", "PBR set", "Every linked Principled BSDF input to its own map"),
@@ -25,7 +28,7 @@ TARGETS = [
 ]
 
 
-LF_METHODS = METHODS[:3] + [
+LF_METHODS = [(name, *METHOD_TEXT[name]) for name in RANGE_METHODS] + [
     ("mc", "Point samples", "Shader evaluated at every texel centre of every view, no bound"),
 ]
 LF_FOLLOW = [

@@ -22,13 +22,13 @@ from typing import Any
 
 import numpy as np
 
+from ..aa_core import RANGE_METHODS as METHODS
 from ..shader_nodes import ir, mesh
 from ..shader_nodes.mesh import pixel_centres
 from ..shader_nodes.program import Context
 from . import shading
 from .camera_plane import CameraGrid
 
-METHODS = ("aa", "raa", "ia")
 INPUT_SYMBOLS = 4  # u, v, s, t own symbols 0..3
 
 
