@@ -1,17 +1,18 @@
 """Adaptive texture baking with certified per-texel bounds, free of bpy.
 
-``bake_texture(sampler, ...)`` (or ``BakeJob`` for step-by-step driving) works
+``bake_texture(sampler, ...)`` (or ``BakeJob`` for driving in time slices) works
 on any object honouring the Sampler contract; see docs/baking.md.
 """
 
 from . import outputs, pngio
-from .job import BakeCancelled, BakeJob, BakeResult, BakeSettings, bake_texture
+from .job import BakeJob, BakeResult, BakeSettings, bake_texture
 from .outputs import read_exr
 from .refine import Leaves, Refiner
+from .sliced import BakeCancelled, SlicedJob
 from .texels import Texels, auto_resolution, fill_margin, rasterize
 
 __all__ = [
-    "BakeCancelled", "BakeJob", "BakeResult", "BakeSettings", "Leaves", "Refiner", "Texels",
-    "auto_resolution", "bake_texture", "fill_margin", "outputs", "pngio", "rasterize",
-    "read_exr",
+    "BakeCancelled", "BakeJob", "BakeResult", "BakeSettings", "Leaves", "Refiner", "SlicedJob",
+    "Texels", "auto_resolution", "bake_texture", "fill_margin", "outputs", "pngio",
+    "rasterize", "read_exr",
 ]

@@ -1,8 +1,8 @@
-"""The bake entry point: ``bake_texture`` and the step-driven ``BakeJob`` behind it.
+"""The bake entry point: ``bake_texture`` and the map baker ``BakeJob`` behind it.
 
-Operators, the CLI and tests all go through ``BakeJob``; a modal operator calls
-``job.step()`` on timer events, everything else calls ``bake_texture`` which
-runs the job to the end. Nothing is written until the bake is complete; a
+``BakeJob`` is a sliced job (bake.sliced.SlicedJob): a modal operator calls
+``job.step(budget_s)`` on timer events, everything else calls ``bake_texture``,
+which runs the job to the end. Nothing is written until the bake is complete; a
 cancelled bake raises ``BakeCancelled`` and writes nothing.
 """
 
@@ -16,9 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..aa_core import BAKE_METHODS
 from . import outputs
 from .errorplot import error_plot
 from .refine import Leaves, Refiner, corner_cover
+from .sliced import SlicedJob
 from .texels import (
     Texels,
     auto_resolution,
@@ -29,13 +31,8 @@ from .texels import (
     rasterize,
 )
 
-METHODS = ("aa", "raa", "ia", "mc")
 COLOUR_TARGETS = ("emit", "diffuse", "base_color", "color", "albedo")
 REFINE_SHARE = 0.85  # progress fraction given to refinement / sampling
-
-
-class BakeCancelled(Exception):
-    """The bake was cancelled; no file was written."""
 
 
 @dataclass
@@ -78,8 +75,8 @@ class BakeSettings:
     simplify: bool = True  # tape simplification: children evaluate the pruned program
 
     def check(self) -> None:
-        if self.method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, not {self.method!r}")
+        if self.method not in BAKE_METHODS:
+            raise ValueError(f"method must be one of {BAKE_METHODS}, not {self.method!r}")
         if not self.tolerance > 0:
             raise ValueError("tolerance must be > 0")
         if self.resolution != "auto" and min(_size(self.resolution)) < 1:
@@ -109,13 +106,14 @@ def _log2_ceil(n: int) -> int:
     return max(0, math.ceil(math.log2(max(n, 1))))
 
 
-class BakeJob:
-    """A bake in steps: ``while job.step(): ...`` then ``job.result``.
+class BakeJob(SlicedJob):
+    """One map baked in chunks: ``while not job.step(): ...`` then ``job.result()``.
 
-    ``step()`` does one chunk of work (one batch chunk of region bounds, one
-    chunk of MC texels, or one finishing stage) and returns True while work
-    remains. ``fraction`` and ``message`` describe the progress.
+    A chunk is one batch chunk of region bounds, one chunk of MC texels or one
+    finishing stage; ``progress`` and ``message`` describe where the bake is.
     """
+
+    RUN_SLICE_S = 0.0  # bake_texture reports progress and polls cancel after every chunk
 
     def __init__(self, sampler, settings: BakeSettings | None = None, **kw) -> None:
         self.sampler = sampler
@@ -125,51 +123,10 @@ class BakeJob:
         self.paths = self._paths()
         if self.paths:
             outputs.refuse_existing(self.paths, self.settings.overwrite)
-        self.fraction, self.message = 0.0, "starting"
-        self.result: BakeResult | None = None
-        self._gen = self._run()
-        self._started: float | None = None
-        self._compute = 0.0
-        self.cancelled = False
-
-    # driving --------------------------------------------------------------------
-    def step(self) -> bool:
-        """Advance by one chunk; False once the result is ready."""
-        if self.cancelled:
-            raise BakeCancelled("bake cancelled")
-        if self.result is not None:
-            return False
-        t = time.perf_counter()
-        self._started = self._started or t
-        try:
-            self.fraction, self.message = next(self._gen)
-        except StopIteration:
-            return False
-        finally:
-            self._compute += time.perf_counter() - t
-        return self.result is None
-
-    def cancel(self) -> None:
-        """Stop the job before it writes anything; later steps raise BakeCancelled."""
-        self._gen.close()
-        self.cancelled = True
-
-    def run(self, progress: Callable[[float, str], None] | None = None,
-            cancel: Callable[[], bool] | None = None) -> BakeResult:
-        """Run to the end, calling progress(fraction, message) and polling cancel()."""
-        while True:
-            if cancel is not None and cancel():
-                self.cancel()
-                raise BakeCancelled("bake cancelled")
-            more = self.step()
-            if progress is not None:
-                progress(self.fraction, self.message)
-            if not more:
-                assert self.result is not None
-                return self.result
+        self._begin()
 
     # stages -----------------------------------------------------------------------
-    def _run(self) -> Iterator[tuple[float, str]]:
+    def _work(self) -> Iterator[tuple[float, str]]:
         s = self.settings
         counters = {"area_samples": 0, "point_samples": 0, "leaves": 0, "max_depth_reached": 0}
         leaves, texels, size, extra = None, None, None, {}
@@ -187,8 +144,7 @@ class BakeJob:
         if self.paths:
             yield REFINE_SHARE + 0.08, "writing files"
             self._write(result)
-        self.result = result
-        yield 1.0, "done"
+        return result
 
     def _levels(self, n: int) -> tuple[int, int]:
         """(max_level, edge_level) for n texels across: the tolerance may refine to
@@ -301,7 +257,7 @@ class BakeJob:
             "resolution": list(size), "tolerance": s.tolerance, "method": s.method,
             "target": getattr(self.sampler, "target", None), "certified": certified,
             "wall_s": time.perf_counter() - (self._started or time.perf_counter()),
-            "compute_s": self._compute, **counters,
+            "compute_s": self._busy_s, **counters,
             "certified_max_error": float(cov_err.max()) if certified and cov_err.size else None,
             "pixels_over_tolerance": int((cov_err > s.tolerance).sum()) if certified else None,
             "mc_max_spread": None if certified or not cov_err.size else float(cov_err.max()),

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..aa_core import BAKE_METHODS
+from ..shader_nodes.errors import BakeInputError
 from .errors import EXIT_FAILURE, EXIT_OK, BadInput
 from .terminal import open_blend_safely, run_in_terminal
 
@@ -17,7 +19,7 @@ def add_parser(sub) -> None:
     bake.add_argument("--target", default="emit", help='emit, pbr, or "Node Name:Input Name"')
     bake.add_argument("--resolution", default="auto", help="texture size N (N×N) or auto")
     bake.add_argument("--tolerance", type=float, default=1.0 / 256.0)
-    bake.add_argument("--method", choices=["aa", "raa", "ia", "mc"], default="aa")
+    bake.add_argument("--method", choices=BAKE_METHODS, default="aa")
     bake.add_argument("--samples", type=int, default=16, help="samples per texel for mc")
     bake.add_argument("--max-depth", type=int, default=14)
     bake.add_argument("--margin", type=int, default=16)
@@ -31,31 +33,34 @@ def add_parser(sub) -> None:
 
 
 def parse_resolution(text: str) -> int | str:
+    """"auto" or the size the flag names (its range is the request's to check)."""
     if text == "auto":
         return "auto"
     try:
-        n = int(text)
+        return int(text)
     except ValueError:
         raise BadInput(f"--resolution must be a size like 1024 or 'auto', not {text!r}") from None
-    if not 8 <= n <= 16384:
-        raise BadInput(f"--resolution {n} is outside 8..16384")
-    return n
+
+
+def checked(request):
+    """`request` once its validate() passed, its errors naming the flags (BadInput)."""
+    try:
+        request.validate(flag="--")
+    except BakeInputError as exc:
+        raise BadInput(str(exc)) from None
+    return request
 
 
 def request_from_args(args: argparse.Namespace):
     from ..jobs.texture import BakeRequest
 
-    if not args.tolerance > 0:
-        raise BadInput(f"--tolerance must be > 0, not {args.tolerance}")
-    if args.method == "mc" and args.resolution == "auto":
-        raise BadInput("--method mc needs an explicit --resolution (it has no bound to size by)")
-    return BakeRequest(
+    return checked(BakeRequest(
         object_name=args.object, material=args.material, target=args.target,
         resolution=parse_resolution(args.resolution), tolerance=args.tolerance,
         method=args.method, samples=args.samples, max_depth=args.max_depth,
         margin=args.margin, out_dir=str(Path(args.out).resolve()), overwrite=args.overwrite,
         uv_map=args.uv_map,
-    )
+    ))
 
 
 def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:

@@ -7,9 +7,10 @@ import math
 import sys
 from pathlib import Path
 
+from ..aa_core import BAKE_METHODS
 from ..jobs.lightfield import LIGHTING_NOTE, LightFieldJob, LightFieldRequest, parse_grid
 from ..shader_nodes.errors import BakeInputError
-from .bake import parse_resolution
+from .bake import checked, parse_resolution
 from .errors import EXIT_FAILURE, EXIT_OK, BadInput
 from .terminal import open_blend_safely, run_in_terminal
 
@@ -27,7 +28,7 @@ def add_parser(sub) -> None:
     lf.add_argument("--camera", help="centre camera of the grid (default: the scene camera)")
     lf.add_argument("--resolution", default="auto", help="texture size N (N×N) per view, or auto")
     lf.add_argument("--tolerance", type=float, default=1e-3)
-    lf.add_argument("--method", choices=["aa", "raa", "ia", "mc"], default="aa",
+    lf.add_argument("--method", choices=BAKE_METHODS, default="aa",
                     help="aa, raa, ia: certified bounds; mc: point samples at texel centres")
     lf.add_argument("--material", help="material to bake (default: the active one)")
     lf.add_argument("--uv-map", help="UV map of the textures (default: the active one)")
@@ -54,21 +55,17 @@ def request_from_args(args: argparse.Namespace) -> LightFieldRequest:
     checks = [(args.baseline > 0 and math.isfinite(args.baseline),
                f"--baseline must be > 0 (metres), not {args.baseline}"),
               (args.focus is None or (args.focus > 0 and math.isfinite(args.focus)),
-               f"--focus must be > 0 (metres), not {args.focus}"),
-              (args.tolerance > 0 and math.isfinite(args.tolerance),
-               f"--tolerance must be > 0, not {args.tolerance}"),
-              (not (args.method == "mc" and args.resolution == "auto"),
-               "--method mc needs an explicit --resolution (it has no bound to size by)")]
+               f"--focus must be > 0 (metres), not {args.focus}")]
     for ok, message in checks:
         if not ok:
             raise BadInput(message)
-    return LightFieldRequest(
+    return checked(LightFieldRequest(
         object_name=args.object, out_dir=str(Path(args.out).resolve()), grid=grid,
         baseline=args.baseline, focus=args.focus, camera=args.camera,
         resolution=parse_resolution(args.resolution), tolerance=args.tolerance,
         method=args.method, views=not args.texture_only, texture=not args.views_only,
         overwrite=args.overwrite, name=args.name, material=args.material,
-        uv_map=args.uv_map, half=args.half)
+        uv_map=args.uv_map, half=args.half))
 
 
 def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:

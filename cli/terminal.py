@@ -59,7 +59,7 @@ class ProgressBar:
 
 
 def run_in_terminal(job, quiet: bool):
-    """Run a jobs.base.SlicedJob from the command line: a progress bar on stderr, SIGINT and
+    """Run a bake.sliced.SlicedJob from the command line: a progress bar on stderr, SIGINT and
     SIGTERM cancel. Returns its outcome, or None when cancelled (nothing was written)."""
     from ..bake import BakeCancelled
 

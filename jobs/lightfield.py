@@ -1,7 +1,7 @@
 """Light-field bakes of a Blender object: one job class that the operator, the
 command line (`affine_bake lightfield …`) and the tests share, driven like
-jobs.TextureBakeJob by jobs.base.SlicedJob — `step(budget_s) -> done`, `progress`,
-`message`, `cancel()`, `run(progress, cancel)`.
+jobs.texture.TextureBakeJob by bake.sliced.SlicedJob — `step(budget_s) -> done`,
+`progress`, `message`, `cancel()`, `run(progress, cancel)`.
 
 A job validates everything before any work (object, UVs, material, camera, grid, output
 folder and existing outputs), then refines the 4D light field (lightfield.refine4d),
@@ -23,51 +23,38 @@ import os
 import shutil
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
+from ..bake import SlicedJob
 from ..shader_nodes.errors import BakeInputError
-from .base import JobOutcome, SlicedJob, check_out_folder
+from .base import JobOutcome, check_out_folder, refuse_existing
+from .request import Request, scene_fields
 
-METHODS = ("aa", "raa", "ia", "mc")
 AUTO_CAP, AUTO_FLOOR = 256, 16   # auto resolution: texture size per view in [16, 256]
 MAX_CAMS = 64                    # per grid axis
 LIGHTING_NOTE = "direct light only: no shadows, no indirect light"
 
-__all__ = ["BakeInputError", "LightFieldJob", "LightFieldOutcome", "LightFieldRequest",
-           "parse_grid"]
+__all__ = ["BakeInputError", "JobOutcome", "LightFieldJob", "LightFieldRequest", "parse_grid"]
 
 
-@dataclass
-class LightFieldRequest:
-    """What to bake: the settings of the panel, the operator and the command line."""
+@dataclass(kw_only=True)
+class LightFieldRequest(Request):
+    """A light field: the settings of the panel, the operator and the command line. The
+    resolution is the texture size per view; method mc samples the texel centres."""
 
-    object_name: str
     out_dir: str
+    tolerance: float = 1e-3
     grid: tuple[int, int] = (9, 9)      # (num_x, num_y)
     baseline: float = 0.05              # metres between neighbouring cameras
     focus: float | None = None          # zero-disparity distance; None: the object's
     camera: str | None = None           # centre camera; None: the scene camera
-    resolution: int | str = "auto"      # texture size per view, or "auto"
-    tolerance: float = 1e-3
-    method: str = "aa"                  # aa, raa, ia (certified) or mc (texel centres)
     views: bool = True                  # render the EEVEE views (input_Cam000.png …)
     texture: bool = True                # write the per-view textures (EXR, bounds, PNGs)
-    overwrite: bool = False
     name: str = "lightfield"
-    material: str | None = None
-    uv_map: str | None = None
     half: bool = False                  # float16 texture EXR
     max_area_samples: int | None = None
     render_samples: int = 1             # EEVEE samples per view render
-
-
-@dataclass
-class LightFieldOutcome(JobOutcome):
-    """How a job ended: an error (bad input or a failure), or the figures and files."""
-
-    bad_input: bool = False
-    files: dict = field(default_factory=dict)
 
 
 def parse_grid(text: str) -> tuple[int, int]:
@@ -86,28 +73,18 @@ def parse_grid(text: str) -> tuple[int, int]:
 
 def request_from_scene(scene, obj) -> LightFieldRequest:
     """The panel's light-field settings (scene.affine_bake.lf_*) as a request for `obj`."""
-    import bpy
-
     s = scene.affine_bake
     if not s.lf_output_dir:
         raise BakeInputError("Choose an output folder for the light field")
-    if s.lf_output_dir.startswith("//") and not bpy.data.filepath:
-        raise BakeInputError("The light-field output folder is relative to the .blend file, "
-                             "which is not saved: save the file or choose an absolute folder")
     return LightFieldRequest(
-        object_name=obj.name, out_dir=bpy.path.abspath(s.lf_output_dir),
-        grid=(s.lf_grid_x, s.lf_grid_y), baseline=s.lf_baseline,
-        focus=None if s.lf_auto_focus else s.lf_focus,
-        camera=s.lf_camera.name if s.lf_camera else None,
-        resolution="auto" if s.lf_auto_resolution else s.lf_resolution,
-        tolerance=s.lf_tolerance, method=s.lf_method, views=s.lf_render_views,
-        texture=True, overwrite=s.lf_overwrite,
-        material=obj.active_material.name if obj.active_material else None)
+        **scene_fields(scene, obj, prefix="lf_"), grid=(s.lf_grid_x, s.lf_grid_y),
+        baseline=s.lf_baseline, focus=None if s.lf_auto_focus else s.lf_focus,
+        camera=s.lf_camera.name if s.lf_camera else None, views=s.lf_render_views)
 
 
 class LightFieldJob(SlicedJob):
     """One light-field bake, driven in time slices or run to the end
-    (jobs.base.SlicedJob: step, run, cancel, result)."""
+    (bake.sliced.SlicedJob: step, run, cancel, result)."""
 
     RUN_SLICE_S = 0.25
     CANCELLED_TEXT = "light-field bake cancelled"
@@ -129,8 +106,6 @@ class LightFieldJob(SlicedJob):
         self.out_dir = Path(r.out_dir).resolve()
         self._check_out_dir()
         self._begin()
-        self._done: LightFieldOutcome | None = None
-        self._work_gen = self._work()
 
     @classmethod
     def from_scene(cls, scene, obj) -> LightFieldJob:
@@ -139,6 +114,7 @@ class LightFieldJob(SlicedJob):
     # validation ------------------------------------------------------------------
     def _check_request(self) -> None:
         r = self.request
+        r.validate()
         nx, ny = (int(n) for n in r.grid)
         if not (1 <= nx <= MAX_CAMS and 1 <= ny <= MAX_CAMS):
             raise BakeInputError(f"grid {nx}x{ny}: each side must be 1..{MAX_CAMS} cameras")
@@ -146,16 +122,6 @@ class LightFieldJob(SlicedJob):
             raise BakeInputError(f"baseline must be > 0 (metres), not {r.baseline}")
         if r.focus is not None and not (math.isfinite(r.focus) and r.focus > 0):
             raise BakeInputError(f"focus distance must be > 0 (metres), not {r.focus}")
-        if not (math.isfinite(r.tolerance) and r.tolerance > 0):
-            raise BakeInputError(f"tolerance must be > 0, not {r.tolerance}")
-        if r.method not in METHODS:
-            raise BakeInputError(f"method must be one of {', '.join(METHODS)}, not {r.method!r}")
-        if r.resolution != "auto":
-            if not isinstance(r.resolution, int) or not 8 <= r.resolution <= 16384:
-                raise BakeInputError(f"resolution {r.resolution!r} is outside 8..16384")
-        elif r.method == "mc":
-            raise BakeInputError("method mc needs an explicit resolution (it has no bound "
-                                 "to size by)")
         if not (r.views or r.texture):
             raise BakeInputError("nothing to write: views-only and texture-only exclude "
                                  "each other")
@@ -208,10 +174,7 @@ class LightFieldJob(SlicedJob):
     def _check_out_dir(self) -> None:
         check_out_folder(self.out_dir)
         if not self.request.overwrite:
-            existing = [p for p in self.final_paths().values() if p.exists()]
-            if existing:
-                raise BakeInputError(f"{existing[0]} already exists: choose another output "
-                                     "folder or allow overwriting (--overwrite)")
+            refuse_existing(self.final_paths().values())
 
     def final_paths(self, root: Path | None = None) -> dict[str, Path]:
         from ..lightfield.outputs import output_paths
@@ -220,29 +183,14 @@ class LightFieldJob(SlicedJob):
         return output_paths(root or self.out_dir, r.name, self.grid, texture=r.texture,
                             views=r.views, bounds=r.method != "mc")
 
-    # driving (jobs.base.SlicedJob calls these) ---------------------------------------
-    def _advance(self) -> bool:
-        try:
-            next(self._work_gen)
-        except StopIteration as done:
-            self._done = done.value
-            return True
-        return False
-
-    def _finish(self) -> LightFieldOutcome:
-        return self._done
-
-    def _failure(self, exc: Exception) -> LightFieldOutcome:
+    def _failure(self, exc: Exception) -> JobOutcome:
+        """Bad input is the user's to fix; any other failure is reported as it is (the
+        work's `finally` has removed the staging folder and restored the scene)."""
         if isinstance(exc, BakeInputError):
-            return LightFieldOutcome(error=str(exc), bad_input=True)
-        # a failure: the staging folder is gone (the work's finally), report it
-        return LightFieldOutcome(error=f"{type(exc).__name__}: {exc}")
+            return JobOutcome(error=str(exc), bad_input=True)
+        return JobOutcome(error=f"{type(exc).__name__}: {exc}")
 
-    def _on_cancel(self) -> None:
-        """Stop now: closing the work removes the staging folder and restores the scene."""
-        self._work_gen.close()
-
-    # the work, as a generator of slices ---------------------------------------------
+    # the work, as a generator of slices (bake.sliced.SlicedJob drives it) ----------------
     def _stage(self, steps, a: float, b: float, label: str):
         while True:
             try:
@@ -319,9 +267,8 @@ class LightFieldJob(SlicedJob):
                 renderer.close()
             if not committed:
                 shutil.rmtree(staging, ignore_errors=True)
-        self.progress, self.message = 1.0, "done"
         stats["files"] = files
-        return LightFieldOutcome(summary=_summary(stats), stats=stats, files=files)
+        return JobOutcome(summary=_summary(stats), stats=stats, files=files)
 
     def _stats(self, leaves, lf, res: int, auto) -> dict:
         from ..lightfield import refine4d

@@ -10,17 +10,18 @@ creates image datablocks, so a cancelled or failed bake leaves the scene as it w
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import bpy
 import numpy as np
 
 from .. import api
-from ..bake import BakeJob, BakeSettings
+from ..bake import BakeJob, BakeSettings, SlicedJob
 from ..bake import outputs as bake_outputs
 from ..shader_nodes.errors import BakeInputError
-from .base import JobOutcome, SlicedJob, check_out_folder, safe_name
+from .base import JobOutcome, check_out_folder, refuse_existing, safe_name
+from .request import Request, scene_fields
 from .scene import (
     AUTO_CAP,
     MEMORY_SHARE,
@@ -42,60 +43,27 @@ PBR_INPUTS = {
 NORMAL_STEM = "normal"  # the Normal input: a tangent-space normal map (Non-Color)
 TANGENT_SUFFIX = "@tangent"  # = shader_nodes.nodes.bump.TANGENT_SUFFIX
 
-__all__ = ["BakeInputError", "BakeRequest", "Outcome", "TextureBakeJob", "pbr_targets"]
+__all__ = ["BakeInputError", "BakeRequest", "JobOutcome", "TextureBakeJob", "pbr_targets"]
 
 
-@dataclass
-class BakeRequest:
-    """What to bake: the settings of the panel, the operator and the command line."""
+@dataclass(kw_only=True)
+class BakeRequest(Request):
+    """A texture bake: the settings of the panel, the operator and the command line."""
 
-    object_name: str
-    material: str | None = None
     target: str = "emit"  # "emit", "pbr", or "Node Name:Input Name"
-    resolution: int | str = "auto"
-    tolerance: float = 1.0 / 256.0
-    method: str = "aa"
-    samples: int = 16
+    samples: int = 16     # MC samples per texel
     max_depth: int | None = None
     margin: int = 16
-    out_dir: str | None = None
-    overwrite: bool = False
-    uv_map: str | None = None
     pack: bool = False  # pack the image datablocks into the .blend instead of linking files
-
-
-@dataclass
-class Outcome(JobOutcome):
-    """How a job ended: an error message, or the figures and the images of the bake."""
-
-    images: dict = field(default_factory=dict)
-
-    @property
-    def error_plot_image(self):
-        return self.images.get("error_plot")
-
-    def preview_inputs(self) -> tuple[dict, dict]:
-        """(images, constants) keyed as preview.make_preview_material wants: "emit" for an
-        emission bake, else the Principled input name."""
-        from ..blender.preview import inputs_from_stats
-
-        return inputs_from_stats(self.stats, lambda stem, _: self.images.get(stem))
 
 
 def request_from_scene(scene: bpy.types.Scene, obj: bpy.types.Object) -> BakeRequest:
     """The panel's settings (scene.affine_bake) as a request for `obj`."""
     s = scene.affine_bake
-    target = s.socket if s.target == "socket" else s.target
-    out_dir = bpy.path.abspath(s.output_dir) if s.output_dir else None
-    if out_dir and s.output_dir.startswith("//") and not bpy.data.filepath:
-        raise BakeInputError("The output folder is relative to the .blend file, which is "
-                             "not saved: save the file or choose an absolute output folder")
-    return BakeRequest(
-        object_name=obj.name, material=obj.active_material.name if obj.active_material
-        else None, target=target, resolution="auto" if s.auto_resolution else s.resolution,
-        tolerance=s.tolerance, method=s.method, samples=s.mc_samples, max_depth=s.max_depth,
-        margin=s.margin, out_dir=out_dir, overwrite=s.overwrite, pack=s.pack_images,
-    )
+    return BakeRequest(**scene_fields(scene, obj),
+                       target=s.socket if s.target == "socket" else s.target,
+                       samples=s.mc_samples, max_depth=s.max_depth, margin=s.margin,
+                       pack=s.pack_images)
 
 
 def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
@@ -139,17 +107,18 @@ def layered_normal_warnings(material: bpy.types.Material) -> list[str]:
 
 class TextureBakeJob(SlicedJob):
     """One bake (a map, or every map of a PBR set), driven in time slices or run to the end
-    (jobs.base.SlicedJob: step, run, cancel, result)."""
+    (bake.sliced.SlicedJob: step, run, cancel, result); it drives one BakeJob per map."""
 
     def __init__(self, request: BakeRequest) -> None:
         self.request = request
+        request.validate(max_resolution=None)  # the memory check bounds the size
         self.obj = find_object(request.object_name)
         self.material = bake_material(self.obj, request.material)
         self.maps = self._map_targets()
         self.samplers = {stem: self._sampler(target) for stem, target in self.maps}
         self._check_memory()
         self._check_out_dir()
-        self._index = 0
+        self._index = 0  # maps done
         self._job: BakeJob | None = None
         self._results: dict = {}
         self._constants: dict = {}
@@ -199,21 +168,37 @@ class TextureBakeJob(SlicedJob):
         path = Path(out)
         check_out_folder(path)
         if not self.request.overwrite:
-            for stem, _ in self.maps:
-                paths = bake_outputs.output_paths(path, self._file_stem(stem))
-                existing = [p for p in paths.values() if p.exists()]
-                if existing:
-                    raise BakeInputError(f"{existing[0]} already exists: choose another "
-                                         "output folder or allow overwriting (--overwrite)")
+            refuse_existing(p for stem, _ in self.maps for p in
+                            bake_outputs.output_paths(path, self._file_stem(stem)).values())
 
     def _file_stem(self, stem: str) -> str:
         return f"{safe_name(self.material.name)}_{stem}"
 
-    # driving (jobs.base.SlicedJob calls these) ---------------------------------------
-    def _failure(self, exc: Exception) -> Outcome | None:
+    # driving (bake.sliced.SlicedJob calls these) --------------------------------------
+    def _work(self):
+        """A chunk of the map in hand per slice (one BakeJob per map); the outcome once every
+        map is done."""
+        for index, (stem, _) in enumerate(self.maps):
+            if not self._constant_map(stem):
+                job = self._job = BakeJob(self.samplers[stem], self._settings(stem))
+                while not job.step():
+                    self._show(index, stem)
+                    yield
+                self._show(index, stem)
+                self._results[stem] = _light(job.result())
+                self._job = None
+            self._index = index + 1
+        return self._finish()
+
+    def _show(self, index: int, stem: str) -> None:
+        share = 1.0 / len(self.maps)
+        self.progress = (index + self._job.progress) * share
+        self.message = f"{stem}: {self._job.message}" if len(self.maps) > 1 else self._job.message
+
+    def _failure(self, exc: Exception) -> JobOutcome | None:
         if isinstance(exc, (BakeInputError, ValueError, OSError)):
             self._discard_written()
-            return Outcome(error=str(exc))
+            return JobOutcome(error=str(exc))
         return None
 
     def _on_cancel(self) -> None:
@@ -230,26 +215,6 @@ class TextureBakeJob(SlicedJob):
             for path in res.files.values():
                 Path(path).unlink(missing_ok=True)
         self._results.clear()
-
-    def _advance(self) -> bool:
-        """One chunk of work; True when every map is done."""
-        if self._index >= len(self.maps):
-            return True
-        stem, _ = self.maps[self._index]
-        if self._job is None:
-            if self._constant_map(stem):
-                self._index += 1
-                return self._index >= len(self.maps)
-            self._job = BakeJob(self.samplers[stem], self._settings(stem))
-        more = self._job.step()
-        share = 1.0 / len(self.maps)
-        self.progress = (self._index + self._job.fraction) * share
-        self.message = f"{stem}: {self._job.message}" if len(self.maps) > 1 else self._job.message
-        if not more:
-            self._results[stem] = _light(self._job.result)
-            self._job = None
-            self._index += 1
-        return self._index >= len(self.maps)
 
     def _settings(self, stem: str) -> BakeSettings:
         r = self.request
@@ -272,7 +237,7 @@ class TextureBakeJob(SlicedJob):
         return True
 
     # results ------------------------------------------------------------------------
-    def _finish(self) -> Outcome:
+    def _finish(self) -> JobOutcome:
         images = {stem: _create_image(res, f"{self._file_stem(stem)}")
                   for stem, res in self._results.items()}
         if self.request.pack:
@@ -282,7 +247,7 @@ class TextureBakeJob(SlicedJob):
         if plot:
             images["error_plot"] = bpy.data.images.load(plot, check_existing=True)
         stats = self._stats()
-        return Outcome(summary=_summary(stats), stats=stats, images=images)
+        return JobOutcome(summary=_summary(stats), stats=stats, images=images)
 
     def _stats(self) -> dict:
         targets = dict(self.maps)

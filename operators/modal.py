@@ -1,4 +1,4 @@
-"""The modal bake operator, written once for every job (jobs.base.SlicedJob): a window-manager
+"""The modal bake operator, written once for every job (bake.sliced.SlicedJob): a window-manager
 timer drives the job in slices, progress goes to the panel, the status bar and the
 window-manager progress, Esc cancels, and background mode (no event loop) runs it to the end
 in execute().

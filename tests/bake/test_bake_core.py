@@ -250,11 +250,11 @@ def test_job_steps_match_bake_texture():
     s = FunctionSampler(wave, 3, disk=(0.5, 0.5, 0.4))
     job = BakeJob(s, resolution=32, method="aa", margin=2, chunk=256)
     fractions = []
-    while job.step():
-        fractions.append(job.fraction)
+    while not job.step():
+        fractions.append(job.progress)
     ref = bake_texture(s, resolution=32, method="aa", margin=2)
     assert len(fractions) > 5 and fractions == sorted(fractions)
-    assert np.array_equal(job.result.value, ref.value)
+    assert np.array_equal(job.result().value, ref.value)
 
 
 # sampler contract: colour space, tapes ------------------------------------------------
