@@ -15,7 +15,6 @@ affine in (s, t), which is what the 4D sampler uses.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -204,8 +203,3 @@ def grid_from_scene(scene, camera=None, target=None, num_x: int = 9, num_y: int 
                 name=cam.name)
     mw = np.array([list(row) for row in cam.matrix_world], dtype=np.float64)
     return grid_from_matrix(mw, num_x, num_y, baseline, focus_distance, target, **intr)
-
-
-def fov(grid: CameraGrid) -> float:
-    """Horizontal field of view (radians) of the larger image dimension."""
-    return 2.0 * math.atan(0.5 * grid._frame_size() / grid.lens)

@@ -33,7 +33,6 @@ storage laid out as the EXR parts (no full-grid temporaries, no copies when writ
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -422,7 +421,3 @@ def _up(x: np.ndarray, dtype=np.float32) -> np.ndarray:
 def regular_evaluations(grid, coverage: np.ndarray) -> int:
     """Point evaluations a regular views × texels grid needs."""
     return int(grid.views * np.count_nonzero(coverage))
-
-
-def log2_ceil(n: int) -> int:
-    return int(math.ceil(math.log2(max(n, 1))))

@@ -404,10 +404,6 @@ def hi_eq(a, v) -> np.ndarray:
     return np.asarray(a) == v
 
 
-def _zero_bsdf(ar: Any, nd: ir.Node, inp: dict, ctx: Any) -> dict:
-    return {out: Closure(None) for out in nd.output_types}
-
-
 # --------------------------------------------------------------------------- programs
 def ensure_registered() -> None:
     """Make the translator accept Blender 5's Glossy BSDF (`ShaderNodeBsdfAnisotropic`),

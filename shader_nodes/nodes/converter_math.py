@@ -63,12 +63,6 @@ def compatible_atan2(ar, y, x):
     return ar.select(origin, zero, ar.atan2(y, x))
 
 
-def unbounded_like(ar, x):
-    """A form spanning (-inf, inf) with the batch size of `x`."""
-    n = np.shape(ar.mid(x))[0]
-    return ar.from_range(np.full(n, -np.inf), np.full(n, np.inf))
-
-
 def safe_pow(ar, a, b):
     """Cycles safe_powf: 0 if a < 0 and b is not an integer, else powf(a, b).
 

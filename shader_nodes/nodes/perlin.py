@@ -1,19 +1,11 @@
 """Cycles' Perlin noise (kernel/svm/noise.h), 1D-4D, for every arithmetic.
 
-Point evaluation mirrors the kernel in float32 (precision wrap, floorfrac, lookup3
-corner hashes, fade, gradients, interpolation, OSL's scale factors). Range
-evaluation bounds the noise per lattice cell that a region's box covers: inside one
-cell the noise is a polynomial of the fractional coordinates with per-region
-constant gradients. `_region_range` bounds it on each clipped piece by a Taylor form
-with fade linearised per axis (`cell_taylor_lin`: fade = secant line + exact 1D error
-(`fade_linearisation`), then a second-order form of the per-axis quadratic that
-remains, with an interval Hessian that has no fade'' term; pieces wider than
-`LIN_SPLIT[0]` are split on their wide axes first) and returns
-slope . (q - centre) + proven residual, joined over the up to `MAX_CELLS` cells per
-axis; wider boxes get the global bound `NOISE_BOUND`. Earlier methods are kept for
-tests and benchmarks: `_region_range_ref` (subdivided interval and centred bounds,
-`cell_range`) and `_region_range_taylor` (centred Taylor form with fade'' in the
-Hessian, `cell_taylor`).
+Point evaluation mirrors the kernel in float32. Range evaluation bounds the noise on each
+lattice cell a region's box covers, where it is a polynomial of the fractional coordinates:
+`_region_range` by Taylor forms with fade linearised per axis (`cell_taylor_lin`),
+`_region_range_ref` by subdivided interval and centred bounds (`cell_range`), an independent
+reference for the tests and the noise benchmark. Boxes over more than `MAX_CELLS` cells per
+axis get the global bound `NOISE_BOUND`.
 """
 
 from __future__ import annotations
@@ -33,7 +25,7 @@ NOISE_SCALE = {1: 0.2500, 2: 0.6616, 3: 0.9820, 4: 0.8344}
 # Proven bounds of |scaled signed noise| over all coordinates and gradient choices:
 # Phi(f) = sum_c W_c(f) * max_g |g . (f - c)| (each corner picks its worst gradient)
 # is <= these everywhere in the cell, by interval branch and bound
-# (tests/test_perlin_bounds.py::prove_global_bound). Maxima found: 1.0000, 0.99979,
+# (tests/shader_nodes/test_perlin_bounds.py::prove_global_bound). Maxima found: 1.0000, 0.99979,
 # 1.01770, 1.28212; 4D is proven at 1.30, not tighter, within the search budget.
 NOISE_BOUND = {1: 1.0005, 2: 1.0005, 3: 1.02, 4: 1.30}
 
@@ -363,12 +355,6 @@ def _region_range_ref(qlo: list[np.ndarray], qhi: list[np.ndarray], ok: np.ndarr
 
 
 # --------------------------------------------------------------------------- Taylor forms
-# Critical points of fade'' = 60 t (1 - t) (1 - 2 t) (zeros of fade''').
-_FD2_CRIT = ((3.0 - np.sqrt(3.0)) / 6.0, (3.0 + np.sqrt(3.0)) / 6.0)
-# Pieces up to this width (largest axis, in cells) are bounded by one Taylor form; wider
-# pieces are split into 2 (up to TAYLOR_SPLIT[1]) or 3 pieces per axis (fewer in 4D).
-TAYLOR_SPLIT = (0.07, 0.3)
-TAYLOR_MAX_SPLIT = {1: 3, 2: 3, 3: 2, 4: 2}
 # Sub-pieces evaluated per Taylor batch (bounds the size of the temporaries).
 TAYLOR_CHUNK = 4096
 
@@ -378,174 +364,16 @@ def _fade_d1(t: np.ndarray) -> np.ndarray:
     return 30.0 * s * s
 
 
-def _fade_d2(t: np.ndarray) -> np.ndarray:
-    return 60.0 * t * (1.0 - t) * (1.0 - 2.0 * t)
-
-
-def _fade_d2_range(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Exact range of fade'' over [a, b] (ends and the interior critical points)."""
-    ya, yb = _fade_d2(a), _fade_d2(b)
-    lo, hi = np.minimum(ya, yb), np.maximum(ya, yb)
-    for t in _FD2_CRIT:
-        inside = (a < t) & (t < b)
-        if inside.any():
-            y = _fade_d2(np.float64(t))
-            lo = np.where(inside, np.minimum(lo, y), lo)
-            hi = np.where(inside, np.maximum(hi, y), hi)
-    return lo, hi
-
-
-def _mr_mul(am, ar_, bm, br):
-    """Midpoint-radius interval product (an enclosure of {x y})."""
-    return am * bm, np.abs(am) * br + ar_ * np.abs(bm) + ar_ * br
-
-
-def _contract(mid: np.ndarray, rad: np.ndarray | None, p: list, q: list, ur: list):
+def _contract(mid: np.ndarray, p: list, q: list) -> np.ndarray:
     """Contract corner tensors (S, 2, ..., 2, N) (axis 1 = the highest coordinate) one
-    coordinate at a time: T -> p T[0] + q T[1]. A lerp has p = 1 - u, q = u with u in
-    [u - ur, u + ur] (subset of [0, 1]) and gets the exact hull radius
-    (1-u) r0 + u r1 + ur (|m1 - m0| + |r1 - r0|); a derivative has p = -1, q = 1, ur = 0.
-    p, q, ur: per coordinate, (S, N) arrays."""
+    coordinate at a time: T -> p T[0] + q T[1] (a lerp at u: p = 1 - u, q = u; a
+    derivative: p = -1, q = 1). p, q: per coordinate, (S, N) arrays."""
     dims = mid.ndim - 2
     for i in range(dims - 1, -1, -1):
         m0, m1 = mid[:, 0], mid[:, 1]
         sh = (p[i].shape[0],) + (1,) * (m0.ndim - 2) + (p[i].shape[1],)
-        pi, qi = p[i].reshape(sh), q[i].reshape(sh)
-        if rad is not None:
-            r0, r1 = rad[:, 0], rad[:, 1]
-            rad = np.abs(pi) * r0 + np.abs(qi) * r1 + ur[i].reshape(sh) * (
-                np.abs(m1 - m0) + np.abs(r1 - r0))
-        mid = pi * m0 + qi * m1
-    return mid, rad
-
-
-def cell_taylor(grads: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple:
-    """Second-order Taylor form of the raw cell polynomial over boxes [a, b] in the cell.
-
-    grads: (2^d, d, N) gradient coefficients; a, b: (d, N), 0 <= a <= b <= 1.
-    Returns (m, v, g, qlo, qhi, wlo, whi): the box centre m (d, N), the value v (N,) and
-    gradient g (d, N) there (closed form, float64), [qlo, qhi] (N,) containing
-    noise(f) - v - g . (f - m) for every f in the box, and [wlo, whi] containing
-    noise(f) - v (the range, from the Taylor polynomial's exact per-axis range): by Taylor's
-    theorem that is
-    1/2 (f-m)^T H(xi) (f-m) for some xi in the box, bounded with an interval Hessian
-    H(box) (natural interval extension of the closed-form second derivatives, exact
-    hull per interpolation step); no subdivision. Rounding is left to the caller's slack.
-
-    N = sum_c W_c(u) L_c(f), u = fade(f), W_c multilinear, L_c = g_c . (f - c):
-    H_ii = u_i'' D_i + 2 u_i' E_ii and H_ij = u_i' u_j' F_ij + u_i' E_ij + u_j' E_ji with
-    D_i = sum dW_c/du_i L_c, E_ij = sum dW_c/du_i g_cj, F_ij = sum d2W_c/du_i du_j L_c.
-    """
-    dims, n = a.shape
-    ncorner = 1 << dims
-    g64 = grads.astype(np.float64)  # (C, d, N)
-    m = 0.5 * (a + b)
-    h = 0.5 * (b - a)
-    offs = np.array(_corners(dims), dtype=np.float64)  # (C, d)
-    lm = np.einsum("cin,cin->cn", g64, m[None] - offs[:, :, None])  # L_c(m)
-    lr = np.einsum("cin,in->cn", np.abs(g64), h)  # radius of L_c over the box
-    shp = (2,) * dims + (n,)
-    um = _fade(m)
-    # --- point values at the centre: v, D_i(m), E0_i(m) = sum_c W_c g_ci
-    ns = 1 + 2 * dims
-    tens = np.empty((ns, ncorner, n))
-    tens[: 1 + dims] = lm
-    tens[1 + dims:] = g64.transpose(1, 0, 2)
-    p, q = [], []
-    for i in range(dims):
-        pi = np.empty((ns, n))
-        qi = np.empty((ns, n))
-        pi[:] = 1.0 - um[i]
-        qi[:] = um[i]
-        pi[1 + i] = -1.0
-        qi[1 + i] = 1.0
-        p.append(pi)
-        q.append(qi)
-    res, _ = _contract(tens.reshape((ns,) + shp), None, p, q, [None] * dims)
-    res = res.reshape(ns, n)
-    v = res[0]
-    g = _fade_d1(m) * res[1:1 + dims] + res[1 + dims:]
-    # --- interval Hessian over the box
-    ulo, uhi = _fade(a), _fade(b)
-    umid, urad = 0.5 * (ulo + uhi), 0.5 * (uhi - ulo)
-    d1lo, d1hi = np.minimum(_fade_d1(a), _fade_d1(b)), _fade_d1(np.clip(0.5, a, b))
-    d1m, d1r = 0.5 * (d1lo + d1hi), 0.5 * (d1hi - d1lo)
-    d2lo, d2hi = _fade_d2_range(a, b)
-    d2m, d2r = 0.5 * (d2lo + d2hi), 0.5 * (d2hi - d2lo)
-    pairs = [(i, j) for i in range(dims) for j in range(i + 1, dims)]
-    nl = dims + len(pairs)  # sets on L: D_i, then F_ij
-    ns = nl + dims * dims  # then E_ij on G_j (index nl + i*d + j)
-    derivs = [(i,) for i in range(dims)] + pairs + [(i,) for i in range(dims) for _ in range(dims)]
-    tm = np.empty((ns, ncorner, n))
-    tr = np.zeros((ns, ncorner, n))
-    tm[:nl] = lm
-    tr[:nl] = lr
-    gt = np.ascontiguousarray(g64.transpose(1, 0, 2))
-    for i in range(dims):
-        tm[nl + i * dims: nl + (i + 1) * dims] = gt
-    p, q, z = [], [], []
-    for i in range(dims):
-        pi = np.empty((ns, n))
-        qi = np.empty((ns, n))
-        zi = np.empty((ns, n))
-        pi[:] = 1.0 - umid[i]
-        qi[:] = umid[i]
-        zi[:] = urad[i]
-        sel = [s for s, dv in enumerate(derivs) if i in dv]
-        pi[sel] = -1.0
-        qi[sel] = 1.0
-        zi[sel] = 0.0
-        p.append(pi)
-        q.append(qi)
-        z.append(zi)
-    hm, hr = _contract(tm.reshape((ns,) + shp), tr.reshape((ns,) + shp), p, q, z)
-    hm, hr = hm.reshape(ns, n), hr.reshape(ns, n)
-
-    def e(i, j):
-        k = nl + i * dims + j
-        return hm[k], hr[k]
-
-    qlo = np.zeros(n)
-    qhi = np.zeros(n)
-    # range of the Taylor polynomial: per axis, g_i t + c t^2 / 2 over |t| <= h_i and
-    # c in [H_ii] exactly (ends and vertex, c at its ends), plus the cross terms
-    wlo = np.zeros(n)
-    whi = np.zeros(n)
-    for i in range(dims):
-        am, ar_ = _mr_mul(d2m[i], d2r[i], hm[i], hr[i])
-        em, er = e(i, i)
-        bm, br = _mr_mul(d1m[i], d1r[i], 2.0 * em, 2.0 * er)
-        hmid, hrad = am + bm, ar_ + br
-        hh = 0.5 * h[i] * h[i]
-        qlo += np.minimum(0.0, (hmid - hrad) * hh)
-        qhi += np.maximum(0.0, (hmid + hrad) * hh)
-        gh = np.abs(g[i]) * h[i]
-        ylo, yhi = np.full(n, np.inf), np.full(n, -np.inf)
-        for c in (hmid - hrad, hmid + hrad):
-            ylo = np.minimum(ylo, np.minimum(gh, -gh) + c * hh)
-            yhi = np.maximum(yhi, gh + c * hh)
-            inside = np.abs(g[i]) < np.abs(c) * h[i]
-            if inside.any():
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    vtx = np.where(inside, -0.5 * g[i] * g[i] / np.where(inside, c, 1.0), 0.0)
-                ylo = np.where(inside, np.minimum(ylo, vtx), ylo)
-                yhi = np.where(inside, np.maximum(yhi, vtx), yhi)
-        wlo += ylo
-        whi += yhi
-    for k, (i, j) in enumerate(pairs):
-        pm, pr = _mr_mul(d1m[i], d1r[i], d1m[j], d1r[j])
-        am, ar_ = _mr_mul(pm, pr, hm[dims + k], hr[dims + k])
-        e1m, e1r = _mr_mul(d1m[i], d1r[i], *e(i, j))
-        e2m, e2r = _mr_mul(d1m[j], d1r[j], *e(j, i))
-        t = (np.abs(am + e1m + e2m) + ar_ + e1r + e2r) * (h[i] * h[j])
-        qlo -= t
-        qhi += t
-        wlo -= t
-        whi += t
-    # the range [v + wlo, v + whi] is never wider than the affine one
-    wlo = np.maximum(wlo, qlo - (np.abs(g) * h).sum(axis=0))
-    whi = np.minimum(whi, qhi + (np.abs(g) * h).sum(axis=0))
-    return m, v, g, qlo, qhi, wlo, whi
+        mid = p[i].reshape(sh) * m0 + q[i].reshape(sh) * m1
+    return mid
 
 
 # --------------------------------------------------------------------------- linearised fade
@@ -637,9 +465,11 @@ def _contract_tree(sources: list, requests: list, ulo: np.ndarray, uhi: np.ndarr
 def cell_taylor_lin(grads: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple:
     """Taylor form of the raw cell polynomial over boxes [a, b] with fade linearised.
 
-    Same contract as `cell_taylor`: returns (m, v, g, qlo, qhi, wlo, whi) with
-    noise(f) - v - g . (f - m) in [qlo, qhi] and noise(f) - v in [wlo, whi] on the box,
-    but v and g are those of R below at the centre, not of the noise itself.
+    grads: (2^d, d, N) gradient coefficients; a, b: (d, N), 0 <= a <= b <= 1. Returns
+    (m, v, g, qlo, qhi, wlo, whi): the box centre m (d, N), the value v (N,) and gradient
+    g (d, N) there of R below (not of the noise itself), [qlo, qhi] containing
+    noise(f) - v - g . (f - m) and [wlo, whi] containing noise(f) - v for every f in the
+    box. Rounding is left to the caller's slack.
 
     N(f) = P(u, f) = sum_c W_c(u) L_c(f), W_c multilinear in u = fade(f). Per axis
     u_i = l_i(f_i) + e_i, l_i = alpha_i + beta_i (f_i - m_i), |e_i| <= delta_i exactly
@@ -677,7 +507,7 @@ def cell_taylor_lin(grads: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple:
         qi[1 + i] = 1.0
         p.append(pi)
         q.append(qi)
-    res, _ = _contract(tens.reshape((ns,) + shp), None, p, q, [None] * dims)
+    res = _contract(tens.reshape((ns,) + shp), p, q)
     res = res.reshape(ns, n)
     v = res[0]
     g = beta * res[1:1 + dims] + res[1 + dims:]
@@ -728,138 +558,6 @@ def cell_taylor_lin(grads: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple:
     wlo = np.maximum(wlo, qlo - (np.abs(g) * h).sum(axis=0))
     whi = np.minimum(whi, qhi + (np.abs(g) * h).sum(axis=0))
     return m, v, g, qlo, qhi, wlo, whi
-
-
-def _split_pieces(a: np.ndarray, b: np.ndarray, s: int) -> tuple[np.ndarray, np.ndarray]:
-    """Each box [a, b] (d, P) split into s^d equal pieces: (d, P * s^d), piece-major
-    within each box (box j's pieces are j*s^d .. (j+1)*s^d - 1)."""
-    dims, npc = a.shape
-    idx = np.array(list(itertools.product(range(s), repeat=dims)), dtype=np.float64).T
-    step = ((b - a) / s)[:, :, None]
-    pa = a[:, :, None] + step * idx[:, None, :]
-    pb = np.where(idx[:, None, :] == s - 1, b[:, :, None], pa + step)
-    return pa.reshape(dims, -1), pb.reshape(dims, -1)
-
-
-def _region_range_taylor(qlo: list[np.ndarray], qhi: list[np.ndarray], ok: np.ndarray) -> tuple:
-    """The previous `_region_range` (kept for comparison): rigorous range and
-    linearisation of scaled noise over boxes [qlo, qhi] (wrapped coordinates), the same
-    contract as `_region_range_ref`, by centred Taylor forms (`cell_taylor`).
-
-    The box is clipped to each lattice cell it covers (up to `MAX_CELLS` per axis; the
-    global bound beyond); a clipped piece wider than `TAYLOR_SPLIT[0]` is split into 2
-    or 3 pieces per axis. On every piece p, `cell_taylor` gives
-    noise = v_p + g_p . (q - m_p) + [qlo_p, qhi_p], hence its range
-    v_p +- sum |g_p| h_p + [qlo_p, qhi_p]. The region's slope k is g_p for a single
-    piece (the mean-value form at the centre) and the volume-weighted mean of g_p
-    otherwise; the residual noise - k . (q - centre) is bounded on each piece by
-    v_p - k . (m_p - centre) +- sum |g_p - k| h_p + [qlo_p, qhi_p], then joined.
-    Returns (lo, hi, slope, res_lo, res_hi, small).
-    """
-    dims = len(qlo)
-    n = qlo[0].shape[0]
-    scale = NOISE_SCALE[dims]
-    bound = NOISE_BOUND[dims]
-    c_lo = [np.floor(x) for x in qlo]
-    span = np.stack([np.floor(h) - c + 1 for c, h in zip(c_lo, qhi, strict=True)])  # (d, N)
-    small = ok & np.all(span <= MAX_CELLS[dims], axis=0)
-    lo, hi = np.full(n, -bound), np.full(n, bound)
-    slope = np.zeros((dims, n))
-    res_lo, res_hi = lo.copy(), hi.copy()
-    idx = np.nonzero(small)[0]
-    if not idx.size:
-        return lo, hi, slope, res_lo, res_hi, small
-    k = idx.size
-    sp = span[:, idx]
-    blo = np.stack([x[idx] for x in qlo])
-    bhi = np.stack([x[idx] for x in qhi])
-    base = np.stack([c[idx] for c in c_lo])
-    # (region, cell) pieces
-    owners, cells = [], []
-    for off in itertools.product(range(MAX_CELLS[dims]), repeat=dims):
-        present = np.all(sp > np.array(off)[:, None], axis=0)
-        if present.all():
-            j = np.arange(k)
-        elif present.any():
-            j = np.nonzero(present)[0]
-        else:
-            continue
-        owners.append(j)
-        cells.append(base[:, j] + np.array(off, dtype=np.float64)[:, None])
-    owner = np.concatenate(owners)
-    cell = np.concatenate(cells, axis=1)
-    a = np.clip(blo[:, owner] - cell, 0.0, 1.0)
-    b = np.clip(bhi[:, owner] - cell, 0.0, 1.0)
-    grads = cell_gradients(list(cell.astype(np.int64)))
-    # split wide pieces
-    width = (b - a).max(axis=0)
-    nsplit = np.where(width <= TAYLOR_SPLIT[0], 1, np.where(width <= TAYLOR_SPLIT[1], 2, 3))
-    nsplit = np.minimum(nsplit, TAYLOR_MAX_SPLIT[dims])
-    groups = []
-    for s in np.unique(nsplit):
-        sel = np.nonzero(nsplit == s)[0]
-        if s == 1:
-            groups.append((sel, a[:, sel], b[:, sel], 1))
-        else:
-            pa, pb = _split_pieces(a[:, sel], b[:, sel], int(s))
-            groups.append((np.repeat(sel, int(s) ** dims), pa, pb, int(s) ** dims))
-    piece = np.concatenate([g[0] for g in groups])
-    pa = np.concatenate([g[1] for g in groups], axis=1)
-    pb = np.concatenate([g[2] for g in groups], axis=1)
-    pg = grads[:, :, piece]
-    npiece = piece.size
-    m = np.empty((dims, npiece))
-    v = np.empty(npiece)
-    g = np.empty((dims, npiece))
-    rq = np.empty((4, npiece))
-    for s0 in range(0, npiece, TAYLOR_CHUNK):
-        sl = slice(s0, s0 + TAYLOR_CHUNK)
-        m[:, sl], v[sl], g[:, sl], rq[0, sl], rq[1, sl], rq[2, sl], rq[3, sl] = cell_taylor(
-            pg[:, :, sl], pa[:, sl], pb[:, sl])
-    h = 0.5 * (pb - pa)
-    reg = owner[piece]  # region (0..k-1) of each piece
-    rlo = np.full(k, np.inf)
-    rhi = np.full(k, -np.inf)
-    np.minimum.at(rlo, reg, v + rq[2])
-    np.maximum.at(rhi, reg, v + rq[3])
-    count = np.bincount(reg, minlength=k)
-    if npiece == k:  # one piece per region: the mean-value form at the centre
-        order = np.empty(k, dtype=np.int64)
-        order[reg] = np.arange(k)
-        lin = g[:, order]
-        elo = (v + rq[0])[order]
-        ehi = (v + rq[1])[order]
-        mg = (m + cell[:, piece])[:, order]
-        centre = 0.5 * (blo + bhi)
-        shift = (lin * (mg - centre)).sum(axis=0)
-        elo, ehi = elo - shift, ehi - shift
-    else:
-        vol = np.prod(2.0 * h, axis=0)
-        wsum = np.bincount(reg, weights=vol, minlength=k)
-        lin = np.stack([np.bincount(reg, weights=vol * g[i], minlength=k) for i in range(dims)])
-        plain = np.stack([np.bincount(reg, weights=g[i], minlength=k) for i in range(dims)])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            lin = np.where(wsum > 0.0, lin / np.where(wsum > 0.0, wsum, 1.0), plain / count)
-        one = count == 1
-        if one.any():  # a region of one piece takes the centre gradient exactly
-            sole = np.nonzero(one[reg])[0]
-            lin[:, reg[sole]] = g[:, sole]
-        centre = 0.5 * (blo + bhi)
-        kp = lin[:, reg]
-        mg = m + cell[:, piece]
-        base_p = v - (kp * (mg - centre[:, reg])).sum(axis=0)
-        spread = (np.abs(g - kp) * h).sum(axis=0)
-        elo = np.full(k, np.inf)
-        ehi = np.full(k, -np.inf)
-        np.minimum.at(elo, reg, base_p - spread + rq[0])
-        np.maximum.at(ehi, reg, base_p + spread + rq[1])
-    lo[idx] = np.maximum(scale * rlo - F32_SLACK, -bound)
-    hi[idx] = np.minimum(scale * rhi + F32_SLACK, bound)
-    slope[:, idx] = scale * lin
-    res_lo[idx] = scale * elo - F32_SLACK
-    res_hi[idx] = scale * ehi + F32_SLACK
-    return lo, hi, slope, res_lo, res_hi, small
-
 
 
 def _split_pieces_axes(a: np.ndarray, b: np.ndarray, counts: tuple) -> tuple:

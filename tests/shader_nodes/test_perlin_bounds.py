@@ -194,47 +194,11 @@ def test_point_noise_within_global_bound(dims):
     assert np.abs(perlin.snoise_point(list(pts))).max() <= perlin.NOISE_BOUND[dims]
 
 
-# --------------------------------------------------------------------------- Taylor forms
-@pytest.mark.parametrize("dims", [1, 2, 3, 4])
-@pytest.mark.parametrize("width", [0.0, 1e-4, 0.02, 0.1, 0.3, 1.0])
-def test_cell_taylor_encloses_cell_polynomial(dims, width):
-    """cell_taylor: noise(f) - v - g.(f - m) in [qlo, qhi] and noise(f) - v in [wlo, whi]
-    over dense samples (corners included) of boxes inside one cell, v and g exact at the
-    centre, and the remainder second order (it shrinks 4x when the box halves)."""
-    rng = np.random.default_rng(dims * 31 + int(width * 1000))
-    n = 300
-    cells = rng.integers(-1000, 1000, (dims, n))
-    grads = perlin.cell_gradients(list(cells))
-    a = rng.uniform(0.0, 1.0 - width, (dims, n))
-    b = a + width * rng.uniform(0.5, 1.0, (dims, n))
-    m, v, g, qlo, qhi, wlo, whi = perlin.cell_taylor(grads, a, b)
-    assert np.allclose(v, perlin.cell_value(grads, m), rtol=0, atol=1e-12)
-    eps = 1e-7
-    for i in range(dims):
-        e = np.zeros((dims, 1))
-        e[i] = eps
-        num = (perlin.cell_value(grads, m + e) - perlin.cell_value(grads, m - e)) / (2 * eps)
-        assert np.allclose(g[i], num, atol=1e-5)
-    samples = 400
-    corners = np.array(list(itertools.product((0.0, 1.0), repeat=dims))).T
-    t = rng.uniform(0.0, 1.0, (samples, dims, n))
-    t[: corners.shape[1]] = corners.T[:, :, None]
-    for k in range(samples):
-        f = a + t[k] * (b - a)
-        val = perlin.cell_value(grads, f)
-        res = val - v - (g * (f - m)).sum(axis=0)
-        assert np.all(res >= qlo - 1e-12) and np.all(res <= qhi + 1e-12)
-        assert np.all(val - v >= wlo - 1e-12) and np.all(val - v <= whi + 1e-12)
-    if 0.0 < width <= 0.1:
-        m2, v2, g2, qlo2, qhi2, *_ = perlin.cell_taylor(grads, m - 0.25 * (b - a),
-                                                        m + 0.25 * (b - a))
-        assert np.all(qhi2 - qlo2 <= 0.25 * (qhi - qlo) + 1e-12)
-
-
+# --------------------------------------------------------------------------- region ranges
 @pytest.mark.parametrize("dims", [1, 2, 3, 4])
 @pytest.mark.parametrize("width", [1 / 64, 1 / 16, 0.3, 1.0])
 def test_region_range_fast_vs_reference(dims, width):
-    """The Taylor-form `_region_range` against the previous subdivision method
+    """The Taylor-form `_region_range` against the subdivision method
     (`_region_range_ref`): both enclose dense samples of the range and of the
     linearisation's residual; the final width (range, or linear form, whichever is
     tighter) is at most 1.5x the reference's in the median for small boxes."""
