@@ -31,6 +31,7 @@ from . import interval as iv
 from ._fastround import down, up
 from .composite import Composite, FormOperators, Truth, to_truth
 from .rounding import ROUND_REL
+from .unary import UnaryMethods
 
 EPS64 = 2.0**-49
 RAD_SLACK = ref.RAD_SLACK
@@ -86,7 +87,7 @@ def _ap_clamp(a, b, lo, hi):
     return ap.cheb(lambda x: np.clip(x, lo, hi), a, b, cands)
 
 
-class AffineArithmetic(Composite):
+class AffineArithmetic(UnaryMethods, Composite):
     """AA (``reduced=False``) or RAA (``reduced=True``) over batches."""
 
     def __init__(self, reduced: bool = False, symbol_cap: int = 48, **_ignored):
@@ -454,59 +455,6 @@ class AffineArithmetic(Composite):
             v = _arr(x)
             return self._unary(self._const_form(v, v.size), approx, ivf)
         return self._unary(x, approx, ivf)
-
-    def abs(self, x):
-        return self._lifted_unary(x, ap.ap_abs, iv.iv_abs)
-
-    def sqrt(self, x):
-        return self._lifted_unary(x, ap.ap_sqrt, iv.iv_sqrt)
-
-    def exp(self, x):
-        return self._lifted_unary(x, ap.ap_exp, iv.iv_exp)
-
-    def log(self, x):
-        return self._lifted_unary(x, ap.ap_log, iv.iv_log)
-
-    def sin(self, x):
-        return self._lifted_unary(x, ap.ap_sin, iv.iv_sin)
-
-    def cos(self, x):
-        return self._lifted_unary(x, ap.ap_cos, iv.iv_cos)
-
-    def tan(self, x):
-        return self._lifted_unary(x, ap.ap_tan, iv.iv_tan)
-
-    def asin(self, x):
-        return self._lifted_unary(x, ap.ap_asin, iv.iv_asin)
-
-    def acos(self, x):
-        return self._lifted_unary(x, ap.ap_acos, iv.iv_acos)
-
-    def atan(self, x):
-        return self._lifted_unary(x, ap.ap_atan, iv.iv_atan)
-
-    def sinh(self, x):
-        return self._lifted_unary(x, ap.ap_sinh, iv.iv_sinh)
-
-    def cosh(self, x):
-        return self._lifted_unary(x, ap.ap_cosh, iv.iv_cosh)
-
-    def tanh(self, x):
-        return self._lifted_unary(x, ap.ap_tanh, iv.iv_tanh)
-
-    def floor(self, x):
-        return self._lifted_unary(x, ap.ap_floor, iv.iv_floor)
-
-    def _smooth_poly(self, t):
-        return self._lifted_unary(t, ap.ap_smooth_poly, iv.iv_smooth_poly)
-
-    def _smoother_poly(self, t):
-        return self._lifted_unary(t, ap.ap_smoother_poly, iv.iv_smoother_poly)
-
-    def _pow_const(self, x, p):
-        p = _arr(p)
-        return self._lifted_unary(x, lambda a, b: ap.ap_pow_const(a, b, p),
-                                  lambda a, b: iv.iv_pow_const(a, b, p))
 
     def atan2(self, y, x):
         """Interval enclosure as a fresh symbol (atan2 has no cheap rigorous linearisation)."""
