@@ -18,11 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .rounding import ROUND_ABS_TRANS, ROUND_REL
+from .rounding import HALF_PI, PI, ROUND_ABS_TRANS, ROUND_REL, TAU
 
-TAU = 2.0 * np.pi
-PI = np.pi
-HALF_PI = 0.5 * np.pi
 EPS64 = 2.0**-49
 NARROW = 2.0**-40
 

@@ -11,11 +11,20 @@ from __future__ import annotations
 import numpy as np
 
 from .composite import Composite, FormOperators, Truth, to_truth
-from .rounding import BIG, INF, ROUND_ABS_TRANS, ROUND_REL, down, exact, outward, up
+from .rounding import (
+    BIG,
+    HALF_PI,
+    INF,
+    PI,
+    ROUND_ABS_TRANS,
+    ROUND_REL,
+    TAU,
+    down,
+    exact,
+    outward,
+    up,
+)
 
-PI = np.pi
-TAU = 2.0 * np.pi
-HALF_PI = 0.5 * np.pi
 T = ROUND_ABS_TRANS
 
 

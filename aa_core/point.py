@@ -14,8 +14,6 @@ import numpy as np
 
 from .rounding import FLT_EPSILON
 
-TAU = 2.0 * np.pi
-
 
 def _quiet(fn):
     """Silence numpy floating-point warnings (NaN/inf are part of C semantics)."""

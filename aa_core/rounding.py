@@ -19,6 +19,9 @@ ROUND_ABS_TRANS = 1e-12
 FLT_EPSILON = float(np.finfo(np.float32).eps)
 BIG = float(np.finfo(np.float64).max)
 INF = np.inf
+PI = np.pi
+TAU = 2.0 * np.pi
+HALF_PI = 0.5 * np.pi
 
 
 def down(x: np.ndarray, abs_: float = ROUND_ABS) -> np.ndarray:

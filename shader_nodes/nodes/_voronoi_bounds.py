@@ -28,7 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._voronoi_kernel import F32, Params, cell_color, cell_jitter, offsets, smoothstep
+from ._constants import F32
+from ._voronoi_kernel import Params, cell_color, cell_jitter, offsets, smoothstep
 
 # cells a region may span per axis before the bounds fall back to cell-independent ones
 MAX_SPAN = {1: 8, 2: 4, 3: 3, 4: 3}

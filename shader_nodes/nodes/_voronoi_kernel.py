@@ -19,8 +19,8 @@ import numpy as np
 
 from . import _voronoi_hash as P
 from . import hash as H
+from ._constants import F32
 
-F32 = np.float32
 DIMENSIONS = {"1D": 1, "2D": 2, "3D": 3, "4D": 4}
 
 

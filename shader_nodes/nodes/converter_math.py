@@ -20,12 +20,11 @@ import numpy as np
 
 from ..errors import UnsupportedOptionError
 from ..registry import node
+from ._constants import FLT_EPSILON, PI_F
 from .colorspace import const_like
 
-FLT_EPSILON = float(np.finfo(np.float32).eps)
-_PI_F = np.float32(np.pi)
-RADIANS_PER_DEGREE = float(_PI_F / np.float32(180.0))  # M_PI_F / 180.0f, as Cycles rounds it
-DEGREES_PER_RADIAN = float(np.float32(180.0) / _PI_F)  # 180.0f / M_PI_F
+RADIANS_PER_DEGREE = float(PI_F / np.float32(180.0))  # MPI_F / 180.0f, as Cycles rounds it
+DEGREES_PER_RADIAN = float(np.float32(180.0) / PI_F)  # 180.0f / MPI_F
 
 
 # -- scalar helpers Cycles has and the arithmetic interface does not ---------------------

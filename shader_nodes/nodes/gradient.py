@@ -11,8 +11,7 @@ from typing import Any
 
 from ..errors import UnsupportedOptionError
 from ..registry import node
-
-TAU_F = 6.2831854820251465  # M_2PI_F as float32
+from ._constants import TAU_F
 
 
 def _sphere_radius(ar, x, y, z):

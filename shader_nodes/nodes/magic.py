@@ -9,8 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..registry import node
-
-TAU_F = 6.2831854820251465  # M_2PI_F as float32
+from ._constants import TAU_F
 
 
 def _turbulence(ar, x, y, z, depth: int, d):

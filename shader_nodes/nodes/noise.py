@@ -17,9 +17,9 @@ import numpy as np
 from ..errors import UnsupportedOptionError
 from ..registry import node
 from . import hash as chash
+from ._constants import F32
 from .perlin import snoise
 
-F32 = np.float32
 DIMS = {"1D": 1, "2D": 2, "3D": 3, "4D": 4}
 # Seeds of the distortion offsets and of the Color output's two extra channels.
 _DISTORT_SEEDS = {1: (0,), 2: (0, 1), 3: (0, 1, 2), 4: (0, 1, 2, 3)}

@@ -15,9 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from ._constants import F32
 from .hash import hash_uint, hash_uint2, hash_uint3, hash_uint4
-
-F32 = np.float32
 
 # OSL's experimental scale factors that map raw Perlin noise to about [-1, 1].
 NOISE_SCALE = {1: 0.2500, 2: 0.6616, 3: 0.9820, 4: 0.8344}

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..registry import node, props
+from ._constants import FLT_EPSILON
 
 RAMP_TABLE_SIZE = 256
 """Cycles' RAMP_TABLE_SIZE; tables hold RAMP_TABLE_SIZE + 1 entries at i / RAMP_TABLE_SIZE."""
@@ -23,7 +24,6 @@ RAMP_TABLE_SIZE = 256
 SECANT_SPAN_CAP = 64
 """Regions covering more table knots than this are bounded by their plain range."""
 
-_F32_EPS = float(np.finfo(np.float32).eps)
 
 # ---------------------------------------------------------------------------
 # table extraction (bpy objects, duck-typed)
@@ -174,7 +174,7 @@ class _RangeTable:
 def _widen(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Input interval widened by a float32 ulp, so Cycles' float32 index never escapes it."""
     with np.errstate(invalid="ignore"):
-        return lo - (np.abs(lo) * _F32_EPS + 1e-30), hi + (np.abs(hi) * _F32_EPS + 1e-30)
+        return lo - (np.abs(lo) * FLT_EPSILON + 1e-30), hi + (np.abs(hi) * FLT_EPSILON + 1e-30)
 
 
 def _eval_range(table, st, lo, hi, interpolate, extrapolate):
@@ -253,7 +253,7 @@ def _rounding(table, k, lo, hi) -> np.ndarray:
     """Allowance for Cycles' float32 arithmetic in the lookup (N, C)."""
     big = np.max(np.where(np.isnan(table), 0.0, np.abs(table)), axis=0)[None, :]
     reach = np.maximum(np.abs(np.nan_to_num(lo)), np.abs(np.nan_to_num(hi)))[:, None]
-    return 3.0 * _F32_EPS * (big + np.abs(k) * (reach + 1.0)) + 1e-12
+    return 3.0 * FLT_EPSILON * (big + np.abs(k) * (reach + 1.0)) + 1e-12
 
 
 _BIG = 1e300

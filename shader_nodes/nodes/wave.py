@@ -12,9 +12,7 @@ from typing import Any
 
 from ..errors import UnsupportedOptionError
 from ..registry import node
-
-TAU_F = 6.2831854820251465  # M_2PI_F as float32
-HALF_PI_F = 1.5707963705062866  # M_PI_2_F as float32
+from ._constants import HALF_PI_F, TAU_F
 
 
 def _bands(ar, p, direction: str):
