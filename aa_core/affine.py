@@ -1,8 +1,8 @@
 """Affine arithmetic (AA) and reduced affine arithmetic (RAA, Messine's AF1).
 
 The engine is ``_affine_fast`` (symbol-major coefficients, raising-errstate fast
-paths); the original implementation is kept as ``_affine_ref`` and serves as the
-non-finite repair path. See those modules and docs/design.md for the semantics.
+paths); ``_affine_ref`` is its non-finite repair path. See those modules and
+docs/design.md for the semantics.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Issue #4's benchmark: the Affine Bake AA bake at tolerance 1/256 beside Cycles' own
+"""The Affine Bake AA bake at tolerance 1/256 beside Cycles' own
 EMIT bake with the samples per texel doubled until it reaches the same measured max error.
 
     python bench/bake_vs_cycles.py            # full: 512² and 2048², all materials (~15 min)
@@ -16,7 +16,7 @@ integrator_init_from_bake jitters sample > 0 uniformly by (rand - 0.5) * derivat
 the jitter covers only the central 1/2 x 1/2 of the texel; sample 0 sits at the centre;
 on a triangle seam the jitter is re-drawn until it lands in the texel-centre's triangle.
 The pixel filter (type, width) is not used by the bake kernel; ``filter_check`` measures
-both facts. The Cycles series runs with the box filter of width 1 as issue #4 asks.
+both facts. The Cycles series runs with the box filter of width 1.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Light-field benchmarks (issue #7): memory of the bake and cost against Cycles.
+"""Light-field benchmarks: memory of the bake and cost against Cycles.
 
     python bench/bench_lightfield.py memory [--sizes 3x128,5x256,9x256] [--full]
     python bench/bench_lightfield.py cycles [--grids 9,17] [--res 256] [--repeats 3]
@@ -6,7 +6,7 @@
 
 The scene (both): a 2 m plane, mostly Diffuse with a Glossy (GGX, roughness 0.3) patch where
 u, v > 0.75, a Sun of angle 0, a black world, the camera grid at baseline 0.05 around the
-scene camera — the issue's "mostly diffuse material with one glossy region".
+scene camera: a mostly diffuse material with one glossy region.
 
 **memory**: each size runs in its own subprocess (`child`): the whole light-field job
 (refinement, the regular array, the multi-part EXR, the bounds EXR and the PNGs; no EEVEE

@@ -1,6 +1,6 @@
-"""Peak memory and wall time of large texture bakes through the headless CLI (issue #6 §3:
-"a 8192² bake completes on this 2-core, 24 GB machine without swapping, or refuses up front
-with the estimate").
+"""Peak memory and wall time of large texture bakes through the headless CLI: a 8192² bake
+must complete on a 2-core, 24 GB machine without swapping, or be refused up front with the
+estimate.
 
     python bench/bench_memory.py                       # 2048², 4096², 8192² (RGB and grey)
     python bench/bench_memory.py --sizes 1024 2048     # a quicker trend

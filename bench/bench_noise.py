@@ -10,9 +10,9 @@ boxes in two workloads:
 * ``map``: boxes of width 1/256..1/32 of the unit square, scaled by a Mapping scale of
   5 and of 50 (in AA, `p * scale`) before the fractal.
 
-It times (CPU time, median of `repeats`) the current `perlin._region_range` and the
-previous method kept as `perlin._region_range_ref` (the "before": cell by cell,
-subdivided interval and centred bounds), on the same boxes (the reference on the first
+It times (CPU time, median of `repeats`) `perlin._region_range` (Taylor forms, "after")
+and the reference `perlin._region_range_ref` ("before": cell by cell, subdivided interval
+and centred bounds), on the same boxes (the reference on the first
 `n_ref` of them, as it is slow), in AA arithmetic, and reports per-region microseconds,
 the speed-up, the median ratio of the fBm bound widths (new / before) over the common
 boxes, and violations: float32 point evaluations of the fractal at random points of each

@@ -1,4 +1,5 @@
-"""Elementary operations per sample (issue #5, Table 1): the point arithmetic with counters.
+"""Elementary operations per sample (Table 1 of docs/benchmarks.md): the point arithmetic
+with counters.
 
 ``count_point_ops(sampler, n)`` evaluates the sampler's program at ``n`` points through a
 ``CountingPointArithmetic`` and returns, per sample:

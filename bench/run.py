@@ -1,4 +1,4 @@
-"""Speed against accuracy (issue #5): Heidrich's Table 1 and Figures 2/3 redone on Blender
+"""Speed against accuracy: Heidrich's Table 1 and Figures 2/3 redone on Blender
 materials (with elementary operations per sample, bench/opcount.py), time-against-error
 charts at 128² for the certified bakes (AA, RAA, IA), point-sampled Monte Carlo and
 Cycles' own bake, and cost against resolution, noise Detail, graph length, tolerance and
@@ -441,7 +441,7 @@ def run_scaling(cfg: dict, t1s: dict, img: Path, only=SWEEPS) -> dict:
 
 # --------------------------------------------------------------------------- vs Cycles
 def run_vs_cycles(quick: bool, out: Path) -> dict:
-    """Issue #4's comparison, bench/bake_vs_cycles.py: AA at 512²/2048² and tolerance
+    """The bake against Cycles, bench/bake_vs_cycles.py: AA at 512²/2048² and tolerance
     1/256 beside Cycles' bake with spp doubled until it reaches the same measured max
     error (its JSON and table land in OUT). Skipped with ``--skip vs_cycles``."""
     import bake_vs_cycles  # bench/ is on sys.path

@@ -1,4 +1,4 @@
-"""How cost grows (issue #5, section 4): against resolution, noise Detail, graph length,
+"""How cost grows: against resolution, noise Detail, graph length,
 tolerance and the light-field grid; each sweep returns rows, is plotted to one PNG and
 summarised by a fitted log-log exponent (cost ~ x^p: p ~ 1 linear, < 1 sublinear)."""
 

@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from ..shader_nodes import ir, registry
+from ..shader_nodes import ir
 from ..shader_nodes.errors import UnsupportedOptionError
 from ..shader_nodes.nodes.inputs import fresnel_dielectric_cos
 from ..shader_nodes.program import Program, Step, compile_graph
@@ -406,14 +406,10 @@ def hi_eq(a, v) -> np.ndarray:
 
 # --------------------------------------------------------------------------- programs
 def ensure_registered() -> None:
-    """Make the translator accept Blender 5's Glossy BSDF (`ShaderNodeBsdfAnisotropic`),
-    which the spine does not list yet: registered as a no-emission BSDF (correct for an
-    EMIT bake) unless the spine already has it. (Hook requested from the spine owner.)"""
+    """Load every node module, so the translator knows every node type."""
     from ..shader_nodes.nodes import load_all
-    from ..shader_nodes.nodes import shader as spine_shader
 
     load_all()
-    registry.NODE_FUNCTIONS.setdefault("ShaderNodeBsdfAnisotropic", spine_shader.no_emission)
 
 
 def _const_input(node: ir.Node, name: str):

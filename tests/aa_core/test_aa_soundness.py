@@ -26,7 +26,8 @@ TOTAL = {"samples": 0}
 
 
 def make_boxes(rng: np.random.Generator, n: int, dim: int, scale: float = 1.0):
-    """(lo, hi) of shape (n, dim) mixing the box kinds of the issue."""
+    """(lo, hi) of shape (n, dim) mixing box kinds: width 1e-9, small, wide, straddling
+    zero, hugging an integer, huge, exact points, near multiples of pi/2."""
     kind = rng.integers(0, 8, size=(n, dim))
     c = rng.uniform(-5, 5, size=(n, dim)) * scale
     w = np.empty((n, dim))

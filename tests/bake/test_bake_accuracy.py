@@ -1,4 +1,4 @@
-"""Baked textures against a dense Cycles reference of texel means (issue: accuracy).
+"""Baked textures against a dense Cycles reference of texel means.
 
 The reference is Cycles' 1-spp bake at K× the resolution averaged over K×K blocks (a
 multi-sample Cycles bake is not a texel mean); its own error is estimated against 2K.

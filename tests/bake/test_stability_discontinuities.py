@@ -106,7 +106,7 @@ def test_mod_floored_of_exact_multiple(method):
 
 @pytest.mark.parametrize("method", su.METHODS)
 def test_mod_floored_from_exact_multiple_tight_and_sound(method):
-    """A range starting at an exact multiple bounds tightly ([2, 3] mod 2 in [0, 1], was
+    """A range starting at an exact multiple bounds tightly ([2, 3] mod 2 in [0, 1], not
     [0, 2)); a quotient that is an integer only in real arithmetic (3 mod -0.6: the float
     quotient rounds to -5, the real one is just below) keeps both float outcomes."""
     from affine_bake.aa_core import arithmetic

@@ -127,7 +127,7 @@ def test_memory_linear_not_explosive():
 def test_memory_flat_in_graph_size():
     """Each value is dropped after its last reader (Liveness), so AA memory does
     not grow with the graph: measured 3 -> 5 MiB traced from 10 to 40 reuse steps at 1056
-    pairs (was 90 -> 410 MiB from 20 to 80 steps before liveness). With a tape recorded,
+    pairs. With a tape recorded,
     each traced value is kept only as its bounds: O(nodes × boxes), without the symbols."""
     small, big = _reuse(10), _reuse(40)
     _, _, p_small = su.peak_memory(small.bounds, *BOXES, "aa")

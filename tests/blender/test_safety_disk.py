@@ -1,4 +1,4 @@
-"""A full output disk (issue #6 §2, §3): one clear message naming the folder and the room
+"""A full output disk: one clear message naming the folder and the room
 needed, exit code 2 from the command line, no partial or temporary file, the scene as it was.
 
 Real filesystems, no mocks: a 16 KiB tmpfs mounted in a private mount namespace

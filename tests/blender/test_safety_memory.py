@@ -1,4 +1,4 @@
-"""Memory (issue #6 §3): a bake too large for this machine is refused up front, before any
+"""Memory: a bake too large for this machine is refused up front, before any
 work, with the estimate and what to do; the estimate is honest (at least the measured peak
 of a real bake above Blender's own, and not wildly more). The 8192² measurement itself is
 bench/bench_memory.py (speed and size are measured in bench/, not in tests)."""

@@ -1,4 +1,4 @@
-"""Undo after a bake or a preview restores the previous state (issue #4 §4, #6 §3).
+"""Undo after a bake or a preview restores the previous state.
 
 Blender's global (memfile) undo works in background bpy. A button in the UI calls an
 operator with undo on, so Blender pushes an undo step named after it when it finishes; from

@@ -1,7 +1,7 @@
-"""Smoke test of issue #4's benchmark (bench/bake_vs_cycles.py --quick): it runs to the end,
-writes its JSON and table, and what it reports is self-consistent (the AA bake's measured
-error within its certified bound plus the reference's own error, Cycles' spp doubling
-from 1, its stop reason matching its series)."""
+"""Smoke test of the bake-against-Cycles benchmark (bench/bake_vs_cycles.py --quick): it
+runs to the end, writes its JSON and table, and what it reports is self-consistent (the AA
+bake's measured error within its certified bound plus the reference's own error, Cycles'
+spp doubling from 1, its stop reason matching its series)."""
 
 from __future__ import annotations
 

@@ -174,8 +174,8 @@ def test_adaptive_saves_evaluations():
 
 def test_view_dependence_of_a_diffuse_box_at_wide_baseline():
     """A box where the Mix factor is exactly 0 (diffuse only) is view-independent even when
-    the masked-out glossy lobe's affine form is unbounded over the wide (s, t) range
-    (the former view_dependent_fraction 0.90 at baseline 0.3): the dependence is capped
+    the masked-out glossy lobe's affine form is unbounded over the wide (s, t) range: the
+    dependence is capped
     by the bound's width."""
     sc, obj, mat, grid = scenes.light_field_scene(masked, grid_n=9, baseline=0.3)
     with warnings.catch_warnings():

@@ -1,5 +1,5 @@
-"""Memory of the light-field bake (issue #7: "memory stays within reach for 17 × 17 views
-of 1024²"): the whole job (refinement, regular array, multi-part EXR, bounds EXR, PNGs) is
+"""Memory of the light-field bake (it must stay within reach for 17 × 17 views of
+1024²): the whole job (refinement, regular array, multi-part EXR, bounds EXR, PNGs) is
 measured in subprocesses (peak RSS after resetting the mark, bench/bench_lightfield.py
 `child`, the refinement and the storage phase apart) at small sizes; the memory model
 fitted from them (`fit`: bytes per view-texel of the storage phase, per evaluation of the

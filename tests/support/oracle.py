@@ -152,7 +152,7 @@ def reset_scene() -> None:
 
 def bake_views(scene: bpy.types.Scene, obj: bpy.types.Object, material: bpy.types.Material,
                grid, res: int, views=None) -> tuple[list[float], list[np.ndarray]]:
-    """Issue #7's light-field oracle: Cycles' COMBINED bake with view_from ACTIVE_CAMERA,
+    """The light-field oracle: Cycles' COMBINED bake with view_from ACTIVE_CAMERA,
     direct light only, 1 spp (deterministic at texel centres), from the camera moved to
     each grid position (`views`: indices into grid.grid_coords(), default all); the camera
     is put back. Returns (seconds per bake call, (res, res, 3) float32 per view)."""
@@ -183,8 +183,8 @@ def bake_views(scene: bpy.types.Scene, obj: bpy.types.Object, material: bpy.type
 
 
 def glossy_patch_shader(nt: bpy.types.NodeTree) -> bpy.types.Node:
-    """The light-field benchmark shader (issue #7's "mostly diffuse material with one
-    glossy region"): Diffuse, and GGX Glossy (roughness 0.3) where u > 0.75 and v > 0.75,
+    """The light-field benchmark shader, a mostly diffuse material with one glossy
+    region: Diffuse, and GGX Glossy (roughness 0.3) where u > 0.75 and v > 0.75,
     both colour (0.8, 0.6, 0.4). Returns the Mix Shader node."""
     colour = (0.8, 0.6, 0.4, 1.0)
     d = nt.nodes.new("ShaderNodeBsdfDiffuse")
@@ -212,7 +212,7 @@ def glossy_patch_shader(nt: bpy.types.NodeTree) -> bpy.types.Node:
 
 
 def add_light_field_rig(world_name: str = "LFWorld") -> bpy.types.Object:
-    """The light-field oracle's fixed lighting (issue #7): a Sun of angle 0 (no
+    """The light-field oracle's fixed lighting: a Sun of angle 0 (no
     self-shadowing on a plane), a scene camera looking down at the origin, a black world.
     Returns the camera."""
     sc = bpy.context.scene
