@@ -1,31 +1,10 @@
 """EEVEE preview of a light field on its mesh: as the camera moves across the camera plane,
 the mesh shows the baked view nearest to it, or a bilinear blend of the four nearest.
 
-Node setup (on a COPY of the object's material; the original is never modified, and the
-toggle restores the original slot assignments — the texture preview's mechanism,
-`affine_bake.preview.show_preview` / `restore_original`):
-
-* one float image, the **atlas**: view (s, t) is the tile in column s, row t counted from
-  the bottom of the image, each tile the view's texture with a one-texel border repeated
-  from its edge (so bilinear filtering never bleeds between views); packed into the .blend;
-* four Image Texture nodes read the atlas at the same UV in the tiles (s0, t0), (s0 + 1, t0),
-  (s0, t0 + 1), (s0 + 1, t0 + 1): atlas UV = tile · (1/nx, 1/ny) + uv · R/(n (R + 2)) +
-  1/(n (R + 2)), the tile from a Combine XYZ "LF Tile" (x = s0, y = t0);
-* three Mix (Color) nodes blend them, factors fs ("LF Mix s0", "LF Mix s1") and ft
-  ("LF Mix t"), into an Emission shader.
-
-Where (s0, t0, fs, ft) come from (`follow`):
-
-* "CAMERA": **drivers** on the tile's x/y and the three mix factors, reading the scene
-  camera's world position (`scene.camera.matrix_world[3][0..2]`) and projecting it onto
-  the plane: S = clamp((C − C(0, 0))·right / baseline, 0, nx − 1), T likewise along −up;
-  blend: s0 = min(floor(S), nx − 2), fs = S − s0; nearest: s0 = floor(S + 0.5), fs = 0.
-  Simple expressions only, so they run with Python auto-run disabled. Moving or switching
-  the scene camera re-evaluates them (the depsgraph), e.g. while scrubbing an animation or
-  looking through the camera.
-* "VIEW": the same arithmetic in shader nodes from the shading point's camera position,
-  Geometry Position + Incoming × Camera Data View Distance, so it follows any viewport
-  view (perspective) without drivers.
+A copy of the material reads a packed atlas of the views through four Image Texture nodes
+blended by three Mix nodes; the tile and factors follow the scene camera by drivers
+("CAMERA") or the viewport by shader nodes ("VIEW"). The node setup: docs/lightfield.md,
+"EEVEE preview: node setup".
 """
 
 from __future__ import annotations

@@ -1,29 +1,10 @@
 """Cycles' multiple-scattering energy compensation for GGX (Multiscatter GGX).
 
-Cycles 4.x/5.x has no multiple-scattering microfacet walk any more: a MULTI_GGX Glossy
-BSDF and a Multiscatter-GGX Principled BSDF are single-scatter GGX scaled
-(`microfacet_ggx_preserve_energy`, closure/bsdf_microfacet.h):
-
-* E(roughness, μ = N·I) is the single-scatter albedo with F = 1, Ē(roughness) = ∫ 2μ E dμ;
-* missing = (1 − E)/E; energy_scale = 1 + missing multiplies every evaluation;
-* for a Fresnel whose hemispherical average Fss ≠ 1, the weight is also multiplied by
-  (1 + Fms · missing)/energy_scale with Fms = Fss Ē / (1 − Fss (1 − Ē)) (Kulla & Conty),
-  so the evaluated lobe is f_ss · (1 + Fms · missing) (Fss = 1 gives Fms = 1);
-* Fss: the Glossy colour (constant Fresnel), F0 + (1 − F0)/21 − B/126 for the F82-tint
-  metal, mix(f0, f90, saturate((Fss_real(η) − F0(η))/(1 − F0(η)))) for the Principled
-  dielectric, Fss_real the Kulla–Conty fit `fresnel_dielectric_Fss`.
-
-The tables (`ggx_E`: 32 × 32 indexed [μ, roughness], `ggx_Eavg`: 32 over roughness) are
-laid out and parametrised as Cycles' `cycles_precompute` makes them: node x has roughness
-clamp(x/31, 1e-4, 1) (α = roughness²), node y has μ = clamp(y/31, 1e-4, 1); the value is
-the mean of eval/pdf of a VNDF-sampled reflection, (1 + Λ_I)/(1 + Λ_I + Λ_O) where the
-reflected direction is above the surface (0 below), and Ē averages 2μ E over μ ∈ (0, 1).
-Cycles integrates by 2²³/2²⁶ Sobol samples; `build_tables()` uses deterministic midpoint
-product quadrature of the VNDF's disk (radius substituted so the hemisphere edge is
-smooth; the integrand is continuous: the weight → 0 at the horizon; 512² nodes, converged
-to ≲ 1e-5) and 64-point Gauss–Legendre over μ for Ē. Regenerate with
-`python -m affine_bake.lightfield.ggx_energy` (stored as ggx_E.npy / ggx_Eavg.npy).
-Reads are Cycles' bilinear/linear lookups, enclosed rigorously in AA by `lut.enclose`.
+Cycles scales single-scatter GGX by 1 + Fms (1 − E)/E (`microfacet_ggx_preserve_energy`,
+closure/bsdf_microfacet.h); E and Ē are tables recomputed here by quadrature (ggx_E.npy,
+ggx_Eavg.npy; regenerate with `python -m affine_bake.lightfield.ggx_energy`) and read as
+Cycles reads them, enclosed in AA by `lut.enclose`. The derivation: docs/lightfield.md,
+"Multiscatter GGX energy compensation".
 """
 
 from __future__ import annotations

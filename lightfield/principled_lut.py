@@ -1,25 +1,9 @@
 """The Principled BSDF's specular-layer albedo, as Cycles estimates it for layering.
 
-Cycles attenuates the diffuse base under the dielectric specular layer by
-`1 − max_c albedo_c` with albedo = mix(f0 · tint, 1, S(roughness, cos_NI, z))
-(`closure_layering_weight` fed by `bsdf_microfacet_estimate_albedo`, GENERALIZED_SCHLICK
-branch with the real-Fresnel exponent), where S is a 16³ table read trilinearly
-(`lookup_table_read_3D`: each coordinate saturated, scaled by 15) at
-roughness = sqrt(sqrt(α_x α_y)), cos_NI = N·I and z = sqrt(|η − 1| / (η + 1)).
-
-The table is the mean, over GGX visible normals H of the view (α = roughness²), of the
-remap factor s(H·I) = saturate((F_real(H·I, η) − F0(η)) / (1 − F0(η))), counting
-reflections below the horizon as 0; node (x, y, k) has roughness = clamp(x/15, 1e-4, 1),
-cos = clamp(y/15, 1e-4, 1), η = ior_from_F0(clamp(k/15, 1e-4, 0.99)⁴) (Cycles'
-`cycles_precompute`: `ggx_gen_schlick_ior_s`). Cycles integrates it by Monte Carlo; here
-each node is a deterministic midpoint quadrature over the VNDF's unit square (n × n), so
-the values agree with Cycles' to its sampling noise (measured ≲ 1e-5 on the layering).
-
-`ior_s_table()` loads `principled_ior_s.npy` (computed by `build_table()`, stored with the
-package); `lookup(ar, rough, mu, z)` is the trilinear read in any arithmetic: points
-exactly, affine forms as the gradient at the box centre plus the exact range of the
-remainder (the read is piecewise multilinear, so its extremes over a box lie on the
-vertices of the box cut by the table's grid planes).
+Cycles attenuates the diffuse base by `1 − max_c albedo_c`, the albedo read from a 16³
+table (`ggx_gen_schlick_ior_s`) that is recomputed here by quadrature
+(principled_ior_s.npy); `lookup` is its trilinear read in any arithmetic. The table and
+the enclosure: docs/lightfield.md, "Principled specular-layer albedo".
 """
 
 from __future__ import annotations

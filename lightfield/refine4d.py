@@ -1,34 +1,9 @@
 """Adaptive refinement over (u, v, s, t) boxes, and the regular light field from it.
 
-Level by level (one batch per level, its (region, triangle) pairs evaluated in chunks):
-
-* a box whose bound meets no face is dropped;
-* a box is a **leaf** when its bound half-width is within `tolerance` in every channel,
-  or no axis may be split any more, or the evaluation budget is spent;
-* otherwise it is split in two along the axis whose input symbol contributes most to the
-  bound (the summed |coefficient| of u, v, s or t in AA; when the bound is carried by
-  non-input symbols only, the axis that is widest relative to its finest size).
-
-A box is **view-independent** when its view-dependence bound (|a_s| + |a_t| + R, see
-sampler4d) is within `view_tolerance` in every channel: its s and t are never split, so it
-is evaluated (and stored) once for every view of the grid. u and v stop at one texel
-(`resolution`): a one-texel box that has not converged collapses to its texel centre in
-(u, v) — the only point the regular array samples there, as Cycles' 1-spp bake — so its
-certificate then holds at the texel centre (for the whole s, t box), not over the texel.
-s and t stop at one view spacing.
-
-Roots: the cells of a 2^start_level grid over UV [0, 1]² times the whole grid range
-s ∈ [0, num_x − 1], t ∈ [0, num_y − 1].
-
-`regular()` turns the hierarchy into the regular array (views × texels): each texel centre of
-each view is looked up in the leaf containing its 4D point and read from that leaf's
-affine model (the AA form's centre and input-symbol coefficients — a first-order
-interpolant within the leaf, clipped to the leaf's certified bound), so it costs no further
-shader evaluations except where the leaf did not converge (stopped at the finest size or
-by the budget: its model may be off by more than the tolerance) or a texel's triangle was
-not paired with its leaf; there a point evaluation is made (counted).
-Output can be float16 (half) and is built one view at a time, into planar per-view
-storage laid out as the EXR parts (no full-grid temporaries, no copies when writing).
+Boxes are split on the axis whose input symbol carries most of the bound until within
+tolerance; view-independent boxes are evaluated once for every view. `regular()` reads
+each texel of each view from its leaf's affine model. The rules: docs/lightfield.md,
+"Refinement".
 """
 
 from __future__ import annotations

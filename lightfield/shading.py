@@ -1,42 +1,10 @@
 """Shading under fixed scene light, written once against the arithmetic interface `ar`, so
 the same code gives Cycles-matching point values and certified bounds over (u, v, s, t).
 
-What is modelled (direct light only, as a Cycles bake with only the Direct pass):
-
-* lights: Sun (a delta direction; a non-zero angle is treated as 0, with a warning),
-  Point and Spot (point emitters, radius ignored), Area (**a point at its centre** emitting
-  with a cosine falloff about its −Z axis: documented approximation, not Cycles' area
-  sampling). No shadows and no indirect light: every light reaches every point.
-* World: its colour (Background colour × strength when unlinked, else `world.color`) is
-  a constant ambient radiance: diffuse lobes reflect albedo × ambient, glossy lobes colour
-  × ambient × their Fresnel at the view angle (an approximation; tests use a black world).
-* BSDFs (their node functions replace the EMIT-bake ones in a patched `Program`; a
-  closure's `emission` then carries its outgoing radiance, so the spine's Emission, Mix and
-  Add Shader nodes combine them unchanged):
-  - Diffuse BSDF: Lambert, `color · max(N·L, 0)/π · E` (roughness > 0 would be Oren–Nayar
-    in Cycles: warned and evaluated as Lambert).
-  - Glossy BSDF (`ShaderNodeBsdfAnisotropic` in Blender 5): GGX and Beckmann microfacet
-    reflection as Cycles' `bsdf_microfacet_eval` for one light: `F · D · G / (4 cos_NI)`
-    with α = saturate(roughness)², Smith G = 1/(1 + Λ(I) + Λ(O)), Beckmann Λ by Cycles'
-    rational approximation. Multiscatter GGX is single-scatter GGX times Cycles' energy
-    compensation 1 + Fms (1 − E)/E (`ggx_energy`: its E/Ē tables over roughness and
-    N·V, Fss the colour). Anisotropy needs a linked
-    tangent in Cycles; an unlinked one is isotropic (as Cycles), a linked one unsupported.
-  - Principled BSDF: metallic GGX lobe with F82-tint Fresnel, the dielectric GGX specular
-    lobe with Cycles' generalized-Schlick Fresnel (exponent −η: the real Fresnel curve
-    remapped to [F0·tint, 1]), IOR Level adjustment, the diffuse base attenuated by
-    `1 − max_c albedo_c` (Cycles' `closure_layering_weight`) with Cycles' specular-layer
-    albedo estimate mix(F0·tint, 1, S(roughness, N·V, z)) read from its 16³ table
-    (`principled_lut`, recomputed here by quadrature), and the emission. Multiscatter GGX
-    scales both lobes (and the layering albedo) by Cycles' energy compensation with Fss the
-    F82 average resp. the generalized-Schlick average (`ggx_energy`). Sheen, Coat,
-    Transmission, Subsurface, Thin Film, Alpha < 1 and Diffuse Roughness are ignored with
-    a warning naming them.
-  - Emission, Mix Shader, Add Shader: the spine's functions (radiance adds and mixes).
-  - Other BSDFs contribute nothing, with a warning.
-* The view vector `I = normalize(C(s, t) − P(u, v))`, an affine-arithmetic expression over
-  all four symbols, is the context's "I", so Geometry Incoming, Fresnel and Layer Weight
-  follow the camera.
+Direct light only (as a Cycles bake with only the Direct pass), no shadows; Lambert,
+GGX/Beckmann, Multiscatter GGX and Principled BSDFs whose closure `emission` carries the
+outgoing radiance. What is modelled and what is approximated: docs/lightfield.md,
+"Shading model".
 """
 
 from __future__ import annotations
