@@ -20,12 +20,11 @@ import numpy as np
 
 from ..errors import UnsupportedOptionError
 from ..registry import node
+from ._constants import FLT_EPSILON, PI_F
 from .colorspace import const_like
 
-FLT_EPSILON = float(np.finfo(np.float32).eps)
-_PI_F = np.float32(np.pi)
-RADIANS_PER_DEGREE = float(_PI_F / np.float32(180.0))  # M_PI_F / 180.0f, as Cycles rounds it
-DEGREES_PER_RADIAN = float(np.float32(180.0) / _PI_F)  # 180.0f / M_PI_F
+RADIANS_PER_DEGREE = float(PI_F / np.float32(180.0))  # MPI_F / 180.0f, as Cycles rounds it
+DEGREES_PER_RADIAN = float(np.float32(180.0) / PI_F)  # 180.0f / MPI_F
 
 
 # -- scalar helpers Cycles has and the arithmetic interface does not ---------------------
@@ -61,12 +60,6 @@ def compatible_atan2(ar, y, x):
     zero = const_like(ar, 0.0, y)
     origin = ar.logical_and(ar.eq(x, zero), ar.eq(y, zero))
     return ar.select(origin, zero, ar.atan2(y, x))
-
-
-def unbounded_like(ar, x):
-    """A form spanning (-inf, inf) with the batch size of `x`."""
-    n = np.shape(ar.mid(x))[0]
-    return ar.from_range(np.full(n, -np.inf), np.full(n, np.inf))
 
 
 def safe_pow(ar, a, b):
