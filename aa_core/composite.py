@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .rounding import FLT_EPSILON, ROUND_REL
+from .vectors import VectorOps
 
 
 @dataclass
@@ -110,7 +111,7 @@ class FormOperators:
         return self.ar.pow(self, p)
 
 
-class Composite:
+class Composite(VectorOps):
     """Shared operations; subclasses provide the primitives (see IntervalArithmetic)."""
 
     def _everything(self, like):
@@ -316,33 +317,9 @@ class Composite:
         return self.acos(self.clamp(x, -1.0, 1.0))
 
     # vectors ------------------------------------------------------------------
-    def vec(self, x, y, z):
-        return (x, y, z)
-
-    def dot(self, a, b):
-        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-    def cross(self, a, b):
-        return (
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        )
-
-    def length(self, a):
-        return self.sqrt(self.dot(a, a))
-
-    def distance(self, a, b):
-        return self.length(tuple(x - y for x, y in zip(a, b, strict=True)))
-
     def normalize(self, a):
         """Cycles safe_normalize: a / length(a), a itself where the length is 0."""
         n = self.length(a)
         nz = self.ne(n, 0.0)
         return tuple(self.select(nz, c / n, c) for c in a)
 
-    def reflect(self, i, n):
-        """Cycles reflect(incident, normal) with the normal normalized first."""
-        u = self.normalize(n)
-        d = self.dot(i, u)
-        return tuple(ic - 2.0 * (uc * d) for ic, uc in zip(i, u, strict=True))

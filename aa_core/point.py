@@ -13,6 +13,7 @@ import functools
 import numpy as np
 
 from .rounding import FLT_EPSILON
+from .vectors import VectorOps
 
 
 def _quiet(fn):
@@ -26,7 +27,7 @@ def _quiet(fn):
     return wrapper
 
 
-class PointArithmetic:
+class PointArithmetic(VectorOps):
     """Forms are float arrays of shape (N,); truths are bool arrays."""
 
     name = "point"
@@ -334,33 +335,8 @@ class PointArithmetic:
         return np.arccos(np.clip(self._a(x), -1.0, 1.0))
 
     # vectors (3-tuples of forms) -----------------------------------------
-    def vec(self, x, y, z):
-        return (x, y, z)
-
-    def dot(self, a, b):
-        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-    def cross(self, a, b):
-        return (
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        )
-
-    def length(self, a):
-        return self.sqrt(self.dot(a, a))
-
-    def distance(self, a, b):
-        return self.length(tuple(x - y for x, y in zip(a, b, strict=True)))
-
     @_quiet
     def normalize(self, a):
         """Cycles safe_normalize: a / length(a), or a itself where the length is 0."""
         n = self.length(a)
         return tuple(np.where(n != 0, c / n, c).astype(self.dtype) for c in a)
-
-    def reflect(self, i, n):
-        """Cycles reflect(incident, normal): normal is normalized first."""
-        u = self.normalize(n)
-        d = self.dot(i, u)
-        return tuple(ic - 2.0 * uc * d for ic, uc in zip(i, u, strict=True))
