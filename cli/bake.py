@@ -1,0 +1,99 @@
+"""`affine_bake bake …`: a texture bake of one object from the command line."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .errors import EXIT_FAILURE, EXIT_OK, BadInput
+from .terminal import open_blend_safely, run_in_terminal
+
+
+def add_parser(sub) -> None:
+    bake = sub.add_parser("bake", help="bake a material of an object into textures")
+    bake.add_argument("blend", nargs="?", help=".blend file (omit inside `blender -b FILE -c`)")
+    bake.add_argument("--object", required=True, help="name of the mesh object")
+    bake.add_argument("--material", help="material to bake (default: the active one)")
+    bake.add_argument("--target", default="emit", help='emit, pbr, or "Node Name:Input Name"')
+    bake.add_argument("--resolution", default="auto", help="texture size N (N×N) or auto")
+    bake.add_argument("--tolerance", type=float, default=1.0 / 256.0)
+    bake.add_argument("--method", choices=["aa", "raa", "ia", "mc"], default="aa")
+    bake.add_argument("--samples", type=int, default=16, help="samples per texel for mc")
+    bake.add_argument("--max-depth", type=int, default=14)
+    bake.add_argument("--margin", type=int, default=16)
+    bake.add_argument("--uv-map", help="UV map to bake into (default: the active render one)")
+    bake.add_argument("--out", required=True, help="output folder")
+    bake.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    bake.add_argument("--preview", action="store_true",
+                      help="also render EEVEE (baked) beside Cycles (procedural) with PSNR")
+    bake.add_argument("--quiet", action="store_true", help="no progress bar")
+    bake.set_defaults(run=run)
+
+
+def parse_resolution(text: str) -> int | str:
+    if text == "auto":
+        return "auto"
+    try:
+        n = int(text)
+    except ValueError:
+        raise BadInput(f"--resolution must be a size like 1024 or 'auto', not {text!r}") from None
+    if not 8 <= n <= 16384:
+        raise BadInput(f"--resolution {n} is outside 8..16384")
+    return n
+
+
+def request_from_args(args: argparse.Namespace):
+    from ..jobs.texture import BakeRequest
+
+    if not args.tolerance > 0:
+        raise BadInput(f"--tolerance must be > 0, not {args.tolerance}")
+    if args.method == "mc" and args.resolution == "auto":
+        raise BadInput("--method mc needs an explicit --resolution (it has no bound to size by)")
+    return BakeRequest(
+        object_name=args.object, material=args.material, target=args.target,
+        resolution=parse_resolution(args.resolution), tolerance=args.tolerance,
+        method=args.method, samples=args.samples, max_depth=args.max_depth,
+        margin=args.margin, out_dir=str(Path(args.out).resolve()), overwrite=args.overwrite,
+        uv_map=args.uv_map,
+    )
+
+
+def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
+    """The `bake` command: exit 0 on success, 2 on bad input, 1 on failure."""
+    from ..jobs.texture import BakeInputError, TextureBakeJob
+
+    if not blend_already_open:
+        if not args.blend:
+            raise BadInput("bake: give the .blend file to open")
+        open_blend_safely(args.blend)
+    request = request_from_args(args)
+    try:
+        job = TextureBakeJob(request)
+    except BakeInputError as exc:
+        raise BadInput(str(exc)) from None
+    outcome = run_in_terminal(job, args.quiet)
+    if outcome is None:
+        return EXIT_FAILURE
+    if outcome.error:
+        raise BadInput(outcome.error)
+    if args.preview:
+        _preview(job, outcome, Path(request.out_dir))
+    print(outcome.summary)
+    for key, path in sorted(outcome.stats.get("files", {}).items()):
+        print(f"  {key}: {path}")
+    return EXIT_OK
+
+
+def _preview(job, outcome, out_dir: Path) -> None:
+    import bpy
+
+    from ..blender import render
+
+    images, _ = outcome.preview_inputs()
+    path = out_dir / "preview_eevee_vs_cycles.png"
+    value = render.side_by_side(bpy.context.scene, job.obj, images, path, job.request.uv_map)
+    outcome.stats.setdefault("files", {})["comparison"] = str(path)
+    outcome.stats["preview_psnr_db"] = value
+    print(f"EEVEE (baked) vs Cycles (procedural): PSNR {value:.1f} dB -> {path}")
+
+
