@@ -1,7 +1,7 @@
 """Adaptive texture baking with certified per-texel bounds, free of bpy.
 
 ``bake_texture(sampler, ...)`` (or ``BakeJob`` for step-by-step driving) works
-on any object honouring the Sampler contract; see docs/baking.md.
+on any sampler of the contract ``shader_nodes.contract.UVSampler``; see docs/baking.md.
 """
 
 from . import outputs, pngio

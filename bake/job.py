@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..shader_nodes.contract import UVSampler
 from . import outputs
 from .errorplot import error_plot
 from .refine import Leaves, Refiner, corner_cover
@@ -30,7 +31,6 @@ from .texels import (
 )
 
 METHODS = ("aa", "raa", "ia", "mc")
-COLOUR_TARGETS = ("emit", "diffuse", "base_color", "color", "albedo")
 REFINE_SHARE = 0.85  # progress fraction given to refinement / sampling
 
 
@@ -117,11 +117,12 @@ class BakeJob:
     remains. ``fraction`` and ``message`` describe the progress.
     """
 
-    def __init__(self, sampler, settings: BakeSettings | None = None, **kw) -> None:
+    def __init__(self, sampler: UVSampler, settings: BakeSettings | None = None,
+                 **kw) -> None:
         self.sampler = sampler
         self.settings = settings or BakeSettings(**kw)
         self.settings.check()
-        _set_bump_texel(sampler, self.settings)
+        sampler.set_texel_size(_bump_texel(self.settings))
         self.paths = self._paths()
         if self.paths:
             outputs.refuse_existing(self.paths, self.settings.overwrite)
@@ -218,7 +219,7 @@ class BakeJob:
         leaves = ref.leaves()
         self._count(ref, counters)
         extra.update(max_level=max_level, edge_level=edge_level, levels=ref.stats.levels,
-                     axis_weights=ref._weights, simplify=ref._tapes)
+                     axis_weights=ref.uses_axis_weights, simplify=ref.uses_tapes)
         if auto:
             extra["detail"] = detail_report(leaves)
             self._auto_n = auto_resolution(leaves, s.auto_cap, s.auto_floor)
@@ -284,12 +285,7 @@ class BakeJob:
         c = self.settings.colorspace
         if c != "auto":
             return c == "srgb"
-        if texel_channels(self.sampler) != 3:
-            return False
-        is_colour = getattr(self.sampler, "is_colour", None)
-        if is_colour is not None:  # api.Sampler: colour sockets yes, vectors/normals no
-            return bool(is_colour)
-        return getattr(self.sampler, "target", "emit") in COLOUR_TARGETS
+        return self.sampler.channels == 3 and bool(self.sampler.is_colour)
 
     def _result(self, tx: Texels, value, size, leaves, counters, extra) -> BakeResult:
         s = self.settings
@@ -299,7 +295,7 @@ class BakeJob:
         cov_err = error[covered]
         stats = {
             "resolution": list(size), "tolerance": s.tolerance, "method": s.method,
-            "target": getattr(self.sampler, "target", None), "certified": certified,
+            "target": self.sampler.target, "certified": certified,
             "wall_s": time.perf_counter() - (self._started or time.perf_counter()),
             "compute_s": self._compute, **counters,
             "certified_max_error": float(cov_err.max()) if certified and cov_err.size else None,
@@ -309,7 +305,7 @@ class BakeJob:
             "colorspace": "srgb" if self._srgb() else "linear",
             "area_samples_per_texel": counters["area_samples"] / (size[0] * size[1]),
             "files": {k: str(p) for k, p in self.paths.items()}, **extra,
-            "warnings": _sampler_warnings(self.sampler, size),
+            "warnings": self.sampler.bake_warnings(tuple(size)),
         }
         return BakeResult(value, tx.lo, tx.hi, tx.coverage, error, size, stats,
                           dict(stats["files"]), leaves)
@@ -318,7 +314,7 @@ class BakeJob:
         s = self.settings
         if s.out_dir is None:
             return {}
-        return outputs.output_paths(s.out_dir, s.name or default_name(self.sampler))
+        return outputs.output_paths(s.out_dir, s.name or self.sampler.name or "bake")
 
     def _write(self, r: BakeResult) -> None:
         p, s = self.paths, self.settings
@@ -335,41 +331,14 @@ class BakeJob:
         })
 
 
-def _sampler_warnings(sampler, size) -> list[str]:
-    """Warnings about the target itself (a tangent-space normal past Cycles' specular
-    limit: shader_nodes.nodes.bump.tilt_warnings); none for samplers without a graph."""
-    if getattr(sampler, "graph", None) is None or getattr(sampler, "domain", None) is None:
-        return []
-    from ..shader_nodes.nodes.bump import tilt_warnings
-
-    return tilt_warnings(sampler, tuple(size))
-
-
-def _set_bump_texel(sampler, s: BakeSettings) -> None:
-    """Bump nodes differentiate the height over one texel, as Cycles' bake does; an auto
-    bake uses the finest texel it may choose (1 / cap), the limit of finer bakes."""
-    domain = getattr(sampler, "domain", None)
-    if domain is None or not hasattr(domain, "bump_texel"):
-        return
+def _bump_texel(s: BakeSettings) -> tuple[float, float]:
+    """The UV texel size Bump nodes differentiate over, as Cycles' bake does; an auto bake
+    uses the finest texel it may choose (1 / cap), the limit of finer bakes."""
     w, h = (s.auto_cap, s.auto_cap) if s.resolution == "auto" else _size(s.resolution)
-    domain.bump_texel = (1.0 / w, 1.0 / h)
+    return 1.0 / w, 1.0 / h
 
 
-def default_name(sampler) -> str:
-    """``sampler.name``, else OBJECT_MATERIAL from the sampler's bpy objects, else "bake"."""
-    name = getattr(sampler, "name", None)
-    if name:
-        return str(name)
-    parts = [getattr(getattr(sampler, a, None), "name", None) for a in ("object", "material")]
-    parts = [p for p in parts if p]
-    return "_".join(parts) if parts else "bake"
-
-
-def texel_channels(sampler) -> int:
-    return int(getattr(sampler, "channels", 3))
-
-
-def bake_texture(sampler, resolution: int | tuple[int, int] | str = "auto",
+def bake_texture(sampler: UVSampler, resolution: int | tuple[int, int] | str = "auto",
                  tolerance: float = 1.0 / 256.0, method: str = "aa",
                  max_depth: int | None = None, margin: int = 16,
                  out_dir: str | Path | None = None, overwrite: bool = False,

@@ -15,28 +15,23 @@ touch the UV islands' bounding boxes, and a split halves one axis, so a box's
 edge along an axis is exactly 2^-level. Power-of-two textures therefore nest
 into leaves (or leaves into texels) without fractional overlaps.
 
-Sampler contract used here (see docs/baking.md):
-``sampler.channels``; ``sampler.bounds(lo, hi, method)``; ``sampler.points(uv)``
-for the edge test; optionally ``sampler.bounds(lo, hi, method,
-return_axis_weights=True) -> (lo, hi, w)`` with ``w`` (N, 2) >= 0 the part of the
-summed channel half-widths that is linear in u and in v (for AA: the absolute
-coefficients of the two input noise symbols, summed over channels); and
-optionally ``sampler.uv_island_bboxes() -> (I, 4)`` or ``sampler.uv_bbox() ->
-(umin, vmin, umax, vmax)`` to restrict the roots; optionally ``sampler.bounds(...,
-tape=parent_tapes, return_tape=True) -> (..., tapes)`` (tape simplification: each
-region's tape is handed to its two children; tapes need ``take`` and ``concat``);
-optionally ``sampler.bounds(..., return_mean=True) -> (lo, hi[, w], mean_lo, mean_hi)``:
-a box nested in one texel only needs its mean within tolerance (the texel's mean is the
-area-weighted mean of its leaves' means), so it converges on that bound (flag MEAN).
+The sampler is a ``shader_nodes.contract.UVSampler`` (see docs/baking.md): its
+``bounds`` give lo/hi, and what its ``capabilities`` declare: axis weights steer the
+split axis (else 4 point probes estimate them), tapes are handed from each region to
+its two children (tape simplification), and a box nested in one texel only needs its
+mean within tolerance (the texel's mean is the area-weighted mean of its leaves' means),
+so it converges on that bound (flag MEAN). ``points`` serves the edge test and
+``uv_island_bboxes`` the roots.
 """
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from ..shader_nodes.contract import UVSampler
 
 # leaf flags
 CONVERGED = 1  # bound half-width <= tolerance in every channel
@@ -44,7 +39,7 @@ EDGE = 2  # a corner of the box is off every face (island edge): refined to max 
 LIMIT = 4  # kept because both axes reached the maximum level
 BUDGET = 8  # kept because the evaluation budget was spent
 FORCED = 16  # an ancestor was within tolerance and split only for the edge test
-MEAN = 32  # nested in one texel: lo/hi bound the box's mean only (sampler.bounds return_mean)
+MEAN = 32  # nested in one texel: lo/hi bound the box's mean only (Bounds.mean_lo/hi)
 
 EDGE_INSET = 1e-6  # corner probes sit this fraction of the box edge inside the box
 
@@ -101,18 +96,10 @@ class RefineStats:
 
 
 # roots --------------------------------------------------------------------
-def island_bboxes(sampler) -> np.ndarray:
-    """(I, 4) UV boxes (umin, vmin, umax, vmax) to start from, clipped to [0, 1]^2.
-
-    Uses ``sampler.uv_island_bboxes()`` or ``sampler.uv_bbox()`` when the sampler
-    has them, else the whole unit square.
-    """
-    if hasattr(sampler, "uv_island_bboxes"):
-        boxes = np.asarray(sampler.uv_island_bboxes(), dtype=np.float64).reshape(-1, 4)
-    elif hasattr(sampler, "uv_bbox"):
-        boxes = np.asarray(sampler.uv_bbox(), dtype=np.float64).reshape(-1, 4)
-    else:
-        boxes = np.array([[0.0, 0.0, 1.0, 1.0]])
+def island_bboxes(sampler: UVSampler) -> np.ndarray:
+    """(I, 4) UV boxes (umin, vmin, umax, vmax) to start from: the sampler's UV islands'
+    bounding boxes clipped to [0, 1]^2."""
+    boxes = np.asarray(sampler.uv_island_bboxes(), dtype=np.float64).reshape(-1, 4)
     boxes = np.clip(boxes, 0.0, 1.0)
     return boxes[(boxes[:, 2] >= boxes[:, 0]) & (boxes[:, 3] >= boxes[:, 1])]
 
@@ -137,53 +124,23 @@ def _cell_range(a: float, b: float, n: int) -> tuple[int, int]:
 
 
 # sampler adaptors -----------------------------------------------------------
-def _bounds_takes(sampler, *names: str) -> bool:
-    """True when ``sampler.bounds`` declares all these keyword parameters."""
-    try:
-        params = inspect.signature(sampler.bounds).parameters
-    except (TypeError, ValueError):
-        return False
-    return all(n in params for n in names)
-
-
-def supports_axis_weights(sampler) -> bool:
-    """True when ``sampler.bounds`` declares a ``return_axis_weights`` parameter."""
-    return _bounds_takes(sampler, "return_axis_weights")
-
-
-def supports_tapes(sampler) -> bool:
-    """True when ``sampler.bounds`` takes ``tape`` / ``return_tape`` (tape simplification:
-    a box's evaluation is simplified by what was decided over its parent)."""
-    return _bounds_takes(sampler, "tape", "return_tape")
-
-
-def supports_mean(sampler) -> bool:
-    """True when ``sampler.bounds`` can also return bounds on each box's mean."""
-    return _bounds_takes(sampler, "return_mean")
-
-
 def _as_2d(x: np.ndarray, n: int) -> np.ndarray:
     return np.asarray(x, dtype=np.float64).reshape(n, -1)
 
 
-def evaluate_bounds(sampler, lo: np.ndarray, hi: np.ndarray, method: str, weights: bool,
-                    tape=None, want_tape: bool = False, mean: bool = False):
-    """(blo, bhi, w, tape, mean) for the boxes; w is None when the sampler gives no axis
-    weights (or returns None, as api.Sampler does for "ia"); tape is the boxes' own tape
-    (for their children) when ``want_tape``, else None; mean is (mean_lo, mean_hi) when
-    ``mean``, else None. ``tape``: the parents' tape rows."""
+def evaluate_bounds(sampler: UVSampler, lo: np.ndarray, hi: np.ndarray, method: str,
+                    weights: bool, tape=None, want_tape: bool = False, mean: bool = False):
+    """(blo, bhi, w, tape, mean) for the boxes; w is None unless ``weights`` (and None for
+    "ia"); tape is the boxes' own tape (for their children) when ``want_tape``, else None;
+    mean is (mean_lo, mean_hi) when ``mean``, else None. ``tape``: the parents' tape rows.
+    Ask only for what the sampler's capabilities declare."""
     n = len(lo)
-    kw = {"tape": tape, "return_tape": True} if want_tape else {}
-    if weights:
-        kw["return_axis_weights"] = True
-    if mean:
-        kw["return_mean"] = True
-    out = list(sampler.bounds(lo, hi, method=method, **kw))
-    blo, bhi = _as_2d(out.pop(0), n), _as_2d(out.pop(0), n)
-    w = out.pop(0) if weights else None
-    w = None if w is None else np.asarray(w, dtype=np.float64).reshape(n, 2)
-    means = (_as_2d(out.pop(0), n), _as_2d(out.pop(0), n)) if mean else None
-    return blo, bhi, w, (out.pop(0) if want_tape else None), means
+    b = sampler.bounds(lo, hi, method, with_axis_weights=weights, with_mean=mean,
+                       with_tape=want_tape, parent_tape=tape)
+    w = None if b.axis_weights is None else np.asarray(b.axis_weights,
+                                                       dtype=np.float64).reshape(n, 2)
+    means = (_as_2d(b.mean_lo, n), _as_2d(b.mean_hi, n)) if mean else None
+    return _as_2d(b.lo, n), _as_2d(b.hi, n), w, b.tape if want_tape else None, means
 
 
 def corner_cover(sampler, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -292,9 +249,11 @@ class Refiner:
     split region (steers the split only). ``texel_level`` (2,): the per-axis level
     from which a box lies inside one texel (power-of-two sizes); such boxes converge
     when the bound on their mean is within tolerance (when the sampler gives it).
+    ``uses_axis_weights``, ``uses_tapes``, ``uses_means``: which of the sampler's
+    capabilities this refinement uses.
     """
 
-    sampler: object
+    sampler: UVSampler
     tolerance: float
     method: str = "aa"
     max_level: int = 12
@@ -311,9 +270,10 @@ class Refiner:
     stats: RefineStats = field(default_factory=RefineStats)
 
     def __post_init__(self) -> None:
-        self._weights = supports_axis_weights(self.sampler)
-        self._tapes = self.simplify and supports_tapes(self.sampler)
-        self._means = self.texel_level is not None and supports_mean(self.sampler)
+        caps = self.sampler.capabilities
+        self.uses_axis_weights = caps.axis_weights
+        self.uses_tapes = self.simplify and caps.tape
+        self.uses_means = self.texel_level is not None and caps.mean
         self._split_tapes: list = []
         self._leaves: list[tuple] = []
         self._split: list[tuple] = []
@@ -366,11 +326,11 @@ class Refiner:
     def _classify(self, lo, hi, level, forced, tape=None) -> None:
         if not len(lo):
             return
-        nested = (np.all(level >= np.asarray(self.texel_level), axis=1) if self._means
+        nested = (np.all(level >= np.asarray(self.texel_level), axis=1) if self.uses_means
                   else np.zeros(len(lo), dtype=bool))
         blo, bhi, w, tape, means = evaluate_bounds(self.sampler, lo, hi, self.method,
-                                                   self._weights, tape, self._tapes,
-                                                   nested.any())
+                                                   self.uses_axis_weights, tape,
+                                                   self.uses_tapes, nested.any())
         self.stats.area_samples += len(lo)
         area = np.prod(hi - lo, axis=1)
         empty = np.isnan(blo).any(axis=1) | np.isnan(bhi).any(axis=1)
@@ -463,7 +423,7 @@ class Refiner:
         """All leaves found so far (complete once ``done``)."""
         if not self._leaves:
             z2 = np.zeros((0, 2))
-            c = int(getattr(self.sampler, "channels", 1))
+            c = int(self.sampler.channels)
             return Leaves(z2, z2, np.zeros((0, c)), np.zeros((0, c)),
                           np.zeros((0, 2), np.int16), np.zeros(0, np.uint8), np.zeros(0))
         parts = [np.concatenate(p) for p in zip(*self._leaves, strict=True)]

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..shader_nodes import ir, mesh
+from ..shader_nodes.contract import Bounds
 from ..shader_nodes.mesh import pixel_centres
 from ..shader_nodes.program import Context
 from . import shading
@@ -76,6 +77,15 @@ class PairModels:
         return np.clip(val, self.lo[idx], self.hi[idx])
 
 
+@dataclass(frozen=True)
+class ViewBounds(Bounds):
+    """Bounds over 4D boxes: ``axis_weights`` (N, 4) for u, v, s, t, and
+    ``view_dependence`` (N, C), the bound on each channel's view-dependent deviation
+    |a_s| + |a_t| + R (see the module docstring)."""
+
+    view_dependence: np.ndarray | None = None
+
+
 def _form_parts(ar: Any, form: Any, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                       np.ndarray, np.ndarray]:
     """(lo, hi, centre, coef (n, 4) of the input symbols, remainder radius)."""
@@ -104,8 +114,8 @@ class LightFieldSampler:
     """Shaded radiance of a material on a mesh, seen from a camera grid, under fixed light.
 
     `points(uvst)`: (N, 4) → (N, C), NaN off the mesh. `bounds(lo4, hi4)`: certified
-    (lo, hi) per box, optionally with per-axis weights (N, 4) and the view-dependence bound
-    (N,). Counters: `area_samples` ((region, triangle) pair evaluations), `point_samples`.
+    (lo, hi) per box with per-axis weights (N, 4) and the view-dependence bound (N, C), a
+    `ViewBounds`. Counters: `area_samples` ((region, triangle) pair evaluations), `point_samples`.
     """
 
     def __init__(self, graph: ir.Graph, data: mesh.MeshData, grid: CameraGrid,
@@ -213,19 +223,17 @@ class LightFieldSampler:
                    else np.zeros((0, C)))
         return out
 
-    def bounds(self, lo4: np.ndarray, hi4: np.ndarray, method: str = "aa", chunk: int = 4096,
-               return_dependency: bool = False):
-        """Certified bounds of the radiance over each 4D box: (lo, hi) each (N, C), NaN
-        where the box meets no face. With `return_dependency`: also `w` (N, 4), the
-        summed |coefficient| of the u, v, s, t symbols over channels (max over the box's
-        triangles), and `dep` (N, C), the bound on the view-dependent deviation
-        |a_s| + |a_t| + R per channel (see the module docstring)."""
+    def bounds(self, lo4: np.ndarray, hi4: np.ndarray, method: str = "aa",
+               chunk: int = 4096) -> ViewBounds:
+        """Certified bounds of the radiance over each 4D box: lo, hi each (N, C), NaN
+        where the box meets no face; axis_weights (N, 4), the summed |coefficient| of the
+        u, v, s, t symbols over channels (max over the box's triangles); view_dependence
+        (N, C), the bound on the view-dependent deviation |a_s| + |a_t| + R per channel
+        (see the module docstring)."""
         lo4 = np.asarray(lo4, dtype=np.float64).reshape(-1, 4)
         pm = self.evaluate_pairs(lo4, hi4, method, chunk)
         lo, hi, w, dep = join_regions(pm, len(lo4), self.channels)
-        if return_dependency:
-            return lo, hi, w, dep
-        return lo, hi
+        return ViewBounds(lo, hi, axis_weights=w, view_dependence=dep)
 
 
 def join_regions(pm: PairModels, n: int, C: int):

@@ -1,11 +1,14 @@
 """Value conventions shared by node functions: socket type conversions exactly as Cycles'
-ConvertNode does them, and `Closure`, the value of SHADER sockets."""
+ConvertNode does them, `Closure`, the value of SHADER sockets, and Cycles' rule for
+non-finite samples (`cycles_finite`, `cycles_finite_bounds`)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from .errors import UnsupportedOptionError
 from .nodes.converter import RGB_TO_Y
@@ -122,3 +125,44 @@ def constant(ar: Any, value: Any, sock_type: str, n: int) -> Any:
     if isinstance(value, (list, tuple)):  # a vector constant on a scalar socket
         return convert(ar, constant(ar, value, "VECTOR", n), "VECTOR", sock_type, n)
     return ar.const(float(value), n)
+
+
+# --------------------------------------------------------------------------- non-finite values
+FLT_MAX = float(np.finfo(np.float32).max)
+# a float32 sum of |channels| can overflow only if the float64 sum of the magnitudes
+# reaches this (each cast and each float32 addition rounds up by at most 2^-24)
+_SUM_OVERFLOW = FLT_MAX * (1.0 - 2.0**-20)
+
+
+def _grey(a: np.ndarray) -> np.ndarray:
+    """A 1-channel target as the (x, x, x) colour it is baked as (an Emission colour)."""
+    return np.repeat(a, 3, axis=1) if a.shape[1] == 1 else a
+
+
+def cycles_finite(values: np.ndarray) -> np.ndarray:
+    """Point values (N, C) as Cycles' film keeps a sample (film_clamp_light: the shader
+    runs in float32, ensure_finite zeroes each NaN or inf channel, then the clamp scales
+    the sample by FLT_MAX / (|r| + |g| + |b|), 0 where that float32 sum overflows)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        v32 = values.astype(np.float32)
+        v = np.where(np.isfinite(v32), values, 0.0)
+        a = np.abs(_grey(np.where(np.isfinite(v32), v32, np.float32(0.0))))
+        total = a[:, 0] if a.shape[1] else np.zeros(len(a), np.float32)
+        for c in range(1, a.shape[1]):  # a loop over channels, in Cycles' order
+            total = total + a[:, c]
+    return np.where(np.isfinite(total)[:, None], v, 0.0)
+
+
+def cycles_finite_bounds(lo: np.ndarray, hi: np.ndarray, rows: np.ndarray):
+    """Bounds (N, C) of ``cycles_finite`` of the values in [lo, hi], for the selected
+    rows: where a value may be non-finite (a NaN or infinite bound) or the sum of
+    magnitudes may overflow float32, every channel may be 0, so the bound takes in 0
+    (a NaN bound becomes infinite). Returns (lo, hi, the rows so widened)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        mag = _grey(np.maximum(np.abs(lo), np.abs(hi))).sum(axis=1)
+    zeroed = rows & ~(mag < _SUM_OVERFLOW)  # NaN counts as may-overflow
+    if zeroed.any():
+        lo, hi = lo.copy(), hi.copy()
+        lo[zeroed] = np.minimum(np.where(np.isnan(lo[zeroed]), -np.inf, lo[zeroed]), 0.0)
+        hi[zeroed] = np.maximum(np.where(np.isnan(hi[zeroed]), np.inf, hi[zeroed]), 0.0)
+    return lo, hi, zeroed

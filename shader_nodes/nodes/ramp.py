@@ -286,7 +286,7 @@ def lookup(ar, table, f, interpolate: bool, extrapolate: bool,
     emin = np.clip(emin - slack, -_BIG, _BIG)
     emax = np.clip(emax + slack, -_BIG, _BIG)
     # a NaN entry (Blender's curve table can hold NaN) read over the box: Cycles' sample
-    # is NaN there (the film writes 0), so the lookup is unbounded (api.cycles_finite_bounds)
+    # is NaN there (the film writes 0), so the lookup is unbounded (values.cycles_finite_bounds)
     nan = np.isnan(gmin) | np.isnan(gmax) | np.isnan(emin) | np.isnan(emax)
     if nan.any():
         gmin, gmax = np.where(nan, -np.inf, gmin), np.where(nan, np.inf, gmax)

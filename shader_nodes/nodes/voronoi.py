@@ -108,7 +108,7 @@ def _position4(n: int, pos):
 
 def _non_finite_where(ar, mask: np.ndarray, x):
     """x, but NaN (point) or unbounded (ranges) where mask: a value Cycles computes as
-    non-finite (its film writes 0 for it: api.cycles_finite)."""
+    non-finite (its film writes 0 for it: values.cycles_finite)."""
     if not mask.any():
         return x
     n = mask.shape[0]

@@ -11,6 +11,7 @@ import pytest
 
 from affine_bake import api
 from affine_bake.bake import bake_texture, read_exr
+from affine_bake.shader_nodes.contract import Capabilities
 from affine_bake.tests.support import oracle
 
 RES = 32
@@ -107,18 +108,22 @@ def test_exr_reads_back_identical_to_the_result(scene, tmp_path, method):
 
 
 class _PointwiseBounds:
-    """The same sampler without ``return_mean``: the refinement must then certify texel
+    """The same sampler without mean bounds: the refinement must then certify texel
     means with pointwise bounds only (the comparison for the mean bound)."""
+
+    capabilities = Capabilities(axis_weights=True, tape=True)
 
     def __init__(self, sampler):
         self._s = sampler
         self.channels, self.points = sampler.channels, sampler.points
         self.uv_island_bboxes, self.is_colour = sampler.uv_island_bboxes, sampler.is_colour
+        self.name, self.target = sampler.name, sampler.target
+        self.set_texel_size, self.bake_warnings = sampler.set_texel_size, sampler.bake_warnings
 
-    def bounds(self, uv_lo, uv_hi, method="aa", return_axis_weights=False, tape=None,
-               return_tape=False):
-        return self._s.bounds(uv_lo, uv_hi, method, return_axis_weights=return_axis_weights,
-                              tape=tape, return_tape=return_tape)
+    def bounds(self, uv_lo, uv_hi, method="aa", *, with_axis_weights=False, with_mean=False,
+               with_tape=False, parent_tape=None):
+        return self._s.bounds(uv_lo, uv_hi, method, with_axis_weights=with_axis_weights,
+                              with_tape=with_tape, parent_tape=parent_tape)
 
 
 def test_texels_certified_by_the_mean_bound_contain_the_reference(scene):

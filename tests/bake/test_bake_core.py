@@ -7,12 +7,15 @@ evaluation; the Blender-backed Sampler is exercised in test_bake_blender.py.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from affine_bake.bake import BakeJob, Leaves, bake_texture, fill_margin, rasterize
 from affine_bake.bake.refine import BUDGET, Refiner, choose_axis, root_cells
 from affine_bake.bake.synthetic import FunctionSampler, WeightedFunctionSampler
+from affine_bake.shader_nodes.contract import Capabilities, UVSampler
 
 TOL = 1.0 / 256.0
 METHODS = ["ia", "aa"]
@@ -269,21 +272,23 @@ class _TapeSampler(WeightedFunctionSampler):
     """Returns each box itself as its 'tape' and checks that every child arrives with the
     tape of a box that contains it."""
 
+    capabilities = Capabilities(axis_weights=True, tape=True)
+
     def __init__(self, *a, **kw):
         super().__init__(*a, **kw)
         self.checked = 0
 
-    def bounds(self, uv_lo, uv_hi, method="aa", return_axis_weights=False, tape=None,
-               return_tape=False):
+    def bounds(self, uv_lo, uv_hi, method="aa", *, with_axis_weights=False, with_mean=False,
+               with_tape=False, parent_tape=None):
         lo, hi = np.asarray(uv_lo), np.asarray(uv_hi)
-        if tape is not None:
-            plo, phi = tape[:, :2], tape[:, 2:]
+        if parent_tape is not None:
+            plo, phi = parent_tape[:, :2], parent_tape[:, 2:]
             assert ((plo <= lo + 1e-15) & (hi <= phi + 1e-15)).all()
             self.checked += len(lo)
-        out = super().bounds(uv_lo, uv_hi, method, return_axis_weights)
-        if not return_tape:
+        out = super().bounds(uv_lo, uv_hi, method, with_axis_weights=with_axis_weights)
+        if not with_tape:
             return out
-        return (*out, _BoxTape(np.concatenate([lo, hi], axis=1)))
+        return replace(out, tape=_BoxTape(np.concatenate([lo, hi], axis=1)))
 
 
 class _BoxTape(np.ndarray):
@@ -306,3 +311,20 @@ def test_refiner_hands_each_child_its_parents_tape():
                        simplify=False)
     assert not off.stats["simplify"]
     assert np.array_equal(off.value, r.value)
+
+
+@pytest.mark.parametrize("make", [lambda: FunctionSampler(wave, 3),
+                                  lambda: WeightedFunctionSampler(wave, 3),
+                                  lambda: _TapeSampler(wave, 3)])
+def test_samplers_give_what_their_capabilities_declare(make):
+    s = make()
+    assert isinstance(s, UVSampler)
+    lo, hi = np.array([[0.1, 0.2], [0.5, 0.5]]), np.array([[0.2, 0.6], [0.9, 0.6]])
+    b = s.bounds(lo, hi, "aa", with_axis_weights=True, with_mean=True, with_tape=True)
+    caps = s.capabilities
+    assert b.lo.shape == b.hi.shape == (2, 3) and (b.lo <= b.hi).all()
+    assert (b.axis_weights is not None) == caps.axis_weights
+    assert (b.mean_lo is not None) == (b.mean_hi is not None) == caps.mean
+    assert (b.tape is not None) == caps.tape
+    plain = s.bounds(lo, hi, "aa")
+    assert plain.axis_weights is None and plain.mean_lo is None and plain.tape is None

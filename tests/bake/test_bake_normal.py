@@ -179,7 +179,7 @@ def _bump_material(obj, height: str, strength: float, distance: float, invert: b
 
 def _bump_sampler(obj, res: int = RES):
     sampler = api.Sampler(obj, target=TARGET)
-    sampler.domain.bump_texel = (1.0 / res, 1.0 / res)  # the bake's ray differentials
+    sampler.set_texel_size((1.0 / res, 1.0 / res))  # the bake's ray differentials
     return sampler
 
 

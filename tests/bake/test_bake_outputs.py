@@ -30,9 +30,9 @@ class Counting(FunctionSampler):
 
     calls = 0
 
-    def bounds(self, uv_lo, uv_hi, method="aa"):
+    def bounds(self, uv_lo, uv_hi, method="aa", **requests):
         self.calls += 1
-        return super().bounds(uv_lo, uv_hi, method)
+        return super().bounds(uv_lo, uv_hi, method, **requests)
 
 
 @pytest.fixture(scope="module")

@@ -170,9 +170,9 @@ def test_several_materials():
     sa, sb = su.sampler(obj, material=mat_a), su.sampler(obj, material=mat_b)
     left = (np.array([[0.05, 0.1]]), np.array([[0.3, 0.9]]))
     right = (np.array([[0.7, 0.1]]), np.array([[0.95, 0.9]]))
-    assert np.isnan(sa.bounds(*right, "aa")[0]).all()
-    assert np.isnan(sb.bounds(*left, "aa")[0]).all()
-    assert not np.isnan(sa.bounds(*left, "aa")[0]).any()
+    assert np.isnan(sa.bounds(*right, "aa").lo).all()
+    assert np.isnan(sb.bounds(*left, "aa").lo).all()
+    assert not np.isnan(sa.bounds(*left, "aa").lo).any()
     for s in (sa, sb):
         _covered_sound(s, *su.grid_boxes(8))
     with pytest.raises(BakeInputError, match="not in any material slot"):

@@ -77,8 +77,8 @@ def test_nested_groups_match_flat():
     blo, bhi = su.grid_boxes(8)
     for m in su.METHODS:
         a, b = nested.bounds(blo, bhi, m), flat.bounds(blo, bhi, m)
-        np.testing.assert_array_equal(a[0], b[0])
-        np.testing.assert_array_equal(a[1], b[1])
+        np.testing.assert_array_equal(a.lo, b.lo)
+        np.testing.assert_array_equal(a.hi, b.hi)
     su.assert_sound(su.measure(nested, blo, bhi, k=5))
 
 
@@ -133,5 +133,5 @@ def test_memory_flat_in_graph_size():
     _, _, p_small = su.peak_memory(small.bounds, *BOXES, "aa")
     _, _, p_big = su.peak_memory(big.bounds, *BOXES, "aa")
     assert p_big < 2.0 * p_small, (p_small, p_big)
-    taped = [su.peak_memory(s.bounds, *BOXES, "aa", return_tape=True)[2] for s in (small, big)]
+    taped = [su.peak_memory(s.bounds, *BOXES, "aa", with_tape=True)[2] for s in (small, big)]
     assert taped[1] < 4.0 * taped[0], taped  # at most linear in nodes (measured 4 -> 11 MiB)

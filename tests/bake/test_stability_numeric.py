@@ -3,7 +3,7 @@ precision wrap (1e5, 1e6), tiny and zero-width regions, very large scale factors
 beyond float32 and NaN / inf socket defaults.
 
 Bounds must stay conservative (dense samples and Cycles inside) and NaN-free; non-finite
-values follow Cycles (its film writes 0 for a non-finite sample: sampler.cycles_finite).
+values follow Cycles (its film writes 0 for a non-finite sample: values.cycles_finite).
 """
 
 from __future__ import annotations
@@ -188,11 +188,11 @@ def test_nan_curve_table_refused_or_matched():
 
 
 def test_cycles_finite_rule():
-    """sampler.cycles_finite is Cycles' film_clamp_light: each NaN / inf / beyond-float32
+    """values.cycles_finite is Cycles' film_clamp_light: each NaN / inf / beyond-float32
     channel becomes 0, then the whole sample is 0 where the float32 sum of |channels|
     overflows; a 1-channel target counts as grey. cycles_finite_bounds joins 0 into the
     boxes that may produce such values and turns NaN bounds infinite."""
-    from affine_bake.shader_nodes.sampler import cycles_finite, cycles_finite_bounds
+    from affine_bake.shader_nodes.values import cycles_finite, cycles_finite_bounds
 
     big = 1.2e38  # finite in float32; three of them overflow the sum
     v = np.array([[np.nan, 1.0, -2.0], [big, big, -big], [4e38, 1.0, 1.0], [1e38, 1e38, 1.0]])

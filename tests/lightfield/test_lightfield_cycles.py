@@ -181,6 +181,6 @@ def test_view_dependence_of_a_diffuse_box_at_wide_baseline():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         s = light_field_sampler(obj, sc, grid=grid)
-    lo, hi, _, dep = s.bounds(np.array([[0.1, 0.1, 0.0, 0.0]]),
-                              np.array([[0.2, 0.2, 8.0, 8.0]]), return_dependency=True)
+    b = s.bounds(np.array([[0.1, 0.1, 0.0, 0.0]]), np.array([[0.2, 0.2, 8.0, 8.0]]))
+    lo, hi, dep = b.lo, b.hi, b.view_dependence
     assert np.all(hi - lo < 1e-4) and np.all(dep <= hi - lo)

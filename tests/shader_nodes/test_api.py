@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from affine_bake import api
+from affine_bake.shader_nodes.contract import Capabilities, UVSampler
 from affine_bake.shader_nodes.errors import BakeInputError, TargetError
 from affine_bake.tests.support import oracle
 
@@ -115,13 +116,30 @@ def test_axis_weights_are_input_symbol_coefficients(scene):
     lo = np.array([[0.1, 0.2], [0.5, 0.5]])
     hi = np.array([[0.2, 0.6], [0.9, 0.6]])
     for method in ("aa", "raa"):
-        blo, bhi, w = s.bounds(lo, hi, method, return_axis_weights=True)
+        b = s.bounds(lo, hi, method, with_axis_weights=True)
+        blo, w = b.lo, b.axis_weights
         half = 0.5 * (hi - lo)
         assert w.shape == (2, 2) and (w >= 0).all()
         assert np.allclose(w, half, rtol=1e-4, atol=1e-9)  # channel u ~ u, channel v ~ v
         assert np.allclose(blo[:, :2], lo, atol=1e-5)
-    _, _, w = s.bounds(lo, hi, "ia", return_axis_weights=True)
+    w = s.bounds(lo, hi, "ia", with_axis_weights=True).axis_weights
     assert w is None  # no symbols in IA: the bake core splits by edge length
+
+
+def test_sampler_declares_and_gives_every_capability(scene):
+    obj, _ = _plane()
+    s = api.Sampler(obj)
+    assert isinstance(s, UVSampler)
+    assert s.capabilities == Capabilities(axis_weights=True, mean=True, tape=True)
+    lo, hi = np.array([[0.1, 0.2], [0.5, 0.5]]), np.array([[0.2, 0.6], [0.9, 0.6]])
+    b = s.bounds(lo, hi, "aa", with_axis_weights=True, with_mean=True, with_tape=True)
+    assert b.axis_weights.shape == (2, 2) and len(b.tape) == 2
+    mlo, mhi = s.mean_bounds(lo, hi, "aa")
+    assert np.array_equal(b.mean_lo, mlo) and np.array_equal(b.mean_hi, mhi)
+    assert (b.lo <= b.mean_lo).all() and (b.mean_hi <= b.hi).all()
+    plain = s.bounds(lo, hi, "aa")
+    assert plain.axis_weights is None and plain.mean_lo is None and plain.tape is None
+    assert np.array_equal(plain.lo, b.lo) and np.array_equal(plain.hi, b.hi)
 
 
 def test_target_name_and_colour_space(scene):
@@ -182,7 +200,7 @@ def test_mean_bounds_of_affine_shader_are_tight_and_contain_the_mean(scene):
     assert (mlo2[0, :2] <= 0.5).all() and (mhi2[0, :2] >= 0.5).all()
     assert (mhi2 - mlo2)[0, :2].max() < 1e-4 < (bhi2 - blo2)[0, :2].min()
     ilo, ihi = s.mean_bounds(lo, hi, "ia")
-    assert np.array_equal(ilo, s.bounds(lo, hi, "ia")[0])
+    assert np.array_equal(ilo, s.bounds(lo, hi, "ia").lo)
 
 
 def test_mean_bounds_contain_sampled_means_of_a_curved_shader(scene):

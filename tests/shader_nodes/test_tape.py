@@ -79,7 +79,7 @@ def checker_mix(kind="checker"):
 def test_children_of_decided_mix_run_pruned_program_and_contain_points(scene, method, kind):
     s = checker_mix(kind)
     lo, hi = grid(16)
-    _, _, tape = s.bounds(lo, hi, method, return_tape=True)
+    tape = s.bounds(lo, hi, method, with_tape=True).tape
     decided = tape.sig >= 0
     if kind == "checker" and method == "ia":
         # IA's mod_floored(0, 2) is [0, 2]: the checker's z parity is never decided there
@@ -94,7 +94,7 @@ def test_children_of_decided_mix_run_pruned_program_and_contain_points(scene, me
         assert not ({"Voronoi Texture", "Magic Texture"} <= names and len(plans) == 1)
     clo, chi, parent = halves(lo, hi, axis=1)
     before = dict(s.simplifier.counters)
-    plo, phi = s.bounds(clo, chi, method, tape=tape.take(parent))
+    plo, phi = s.bounds(clo, chi, method, parent_tape=tape.take(parent))
     after = s.simplifier.counters
     if decided.any():
         assert after["node_rows"] - before["node_rows"] < (after["full_node_rows"]
@@ -109,13 +109,13 @@ def test_children_of_decided_mix_run_pruned_program_and_contain_points(scene, me
 def test_grandchildren_inherit_pass_throughs(scene):
     s = checker_mix("step")
     lo, hi = grid(8)
-    _, _, t1 = s.bounds(lo, hi, "aa", return_tape=True)
+    t1 = s.bounds(lo, hi, "aa", with_tape=True).tape
     clo, chi, p1 = halves(lo, hi, 0)
-    _, _, t2 = s.bounds(clo, chi, "aa", tape=t1.take(p1), return_tape=True)
+    t2 = s.bounds(clo, chi, "aa", parent_tape=t1.take(p1), with_tape=True).tape
     # every decided parent stays decided (the pruned factor is not evaluated again)
     assert (t2.sig[t1.sig[p1] >= 0] >= 0).all()
     glo, ghi, p2 = halves(clo, chi, 1)
-    a, b = s.bounds(glo, ghi, "aa", tape=t2.take(p2))
+    a, b = s.bounds(glo, ghi, "aa", parent_tape=t2.take(p2))
     vals = inside_points(s, glo, ghi, k=4)
     assert ((vals >= a[:, None]) & (vals <= b[:, None])).all()
 
@@ -157,13 +157,13 @@ def test_min_max_clamp_decisions_are_sound(scene, case):
     s = _math_material(*case)
     assert s.simplifier.rules
     lo, hi = grid(32)
-    _, _, tape = s.bounds(lo, hi, "aa", return_tape=True)
+    tape = s.bounds(lo, hi, "aa", with_tape=True).tape
     assert (tape.sig >= 0).mean() > 0.2
     chosen = {c for sg in np.unique(tape.sig[tape.sig >= 0])
               for _, _, c, _ in s.simplifier.plan(int(sg)).passes}
     assert len(chosen) >= 2  # both sides were decided somewhere
     clo, chi, parent = halves(lo, hi)
-    a, b = s.bounds(clo, chi, "aa", tape=tape.take(parent))
+    a, b = s.bounds(clo, chi, "aa", parent_tape=tape.take(parent))
     vals = inside_points(s, clo, chi, k=6)
     assert ((vals >= a[:, None]) & (vals <= b[:, None])).all()
 
@@ -181,7 +181,7 @@ def test_simplify_off_gives_no_tapes(scene):
     s = checker_mix()
     s.simplify = False
     lo, hi = grid(4)
-    _, _, tape = s.bounds(lo, hi, "aa", return_tape=True)
+    tape = s.bounds(lo, hi, "aa", with_tape=True).tape
     assert (tape.sig == -1).all()
 
 
