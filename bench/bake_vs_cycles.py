@@ -33,6 +33,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bpy  # noqa: E402
+import doc_tables  # noqa: E402
 import materials as M  # noqa: E402
 from common import block_mean, cycles_bake, log, machine  # noqa: E402
 
@@ -292,61 +293,6 @@ def box_means(s: api.Sampler, res: int, w: float, n: int) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- report
-def _g(x, f="{:.3g}") -> str:
-    return "–" if x is None else f.format(x)
-
-
-def table_md(res: dict) -> str:
-    head = ("| material | res | AA wall s | area samples/texel | AA certified max | "
-            "AA measured max (mean) | Cycles spp needed | Cycles wall s | ratio (Cycles s / AA s)"
-            " | Cycles at last spp: max (mean) | off-seam: AA max, Cycles spp needed | "
-            "Cycles k×k supersampled: max at k (s) | ref k (own max err) | "
-            "Cycles error ≥ (certified, at last spp) |")
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
-    for name, rows in res["rows"].items():
-        for r in rows:
-            if "aa" not in r:
-                lines.append(f"| {name} | {r.get('resolution', '')}² | skipped: "
-                             f"{r.get('skipped') or r.get('error')} |" + " |" * 12)
-                continue
-            lines.append(_row_md(name, r))
-    return "\n".join(lines) + "\n"
-
-
-def _row_md(name: str, r: dict) -> str:
-    aa, cyc = r["aa"], r["cycles"]
-    last = cyc["series"][-1]
-    got = cyc["reached"]
-    if got:
-        spp, cs, ratio = str(got["spp"]), f"{got['s']:.2f}", f"{got['s'] / aa['s']:.2g}"
-    else:
-        spp = f"not reached by {last['spp']} ({cyc['stop']})"
-        cs, ratio = f"> {last['s']:.2f}", f"> {last['s'] / aa['s']:.2g}"
-    off = cyc["reached_off_seam"]
-    off_s = (f"{_g(aa['max_err_off_seam'])}, "
-             + (str(off["spp"]) if off else f"not by {last['spp']}"))
-    ss = ", ".join(f"{_g(x['max_err'])} at {x['k']} ({x['s']:.2g} s)"
-                   for x in r["cycles_supersampled"]) or "–"
-    cap = " (capped)" if aa["capped"] else ""
-    return (f"| {name} | {r['resolution']}² | {aa['s']:.2f}{cap} | "
-            f"{aa['area_samples_per_texel']:.2f} | {_g(aa['certified_max'])} | "
-            f"{_g(aa['max_err'])} ({_g(aa['mean_err'], '{:.2g}')}) | {spp} | {cs} | {ratio} | "
-            f"{_g(last['max_err'])} ({_g(last['mean_err'], '{:.2g}')}) at {last['spp']} | "
-            f"{off_s} | {ss} | {r['reference']['k']} "
-            f"({_g(r['reference']['own_error']['max_err'], '{:.1e}')}) | "
-            f"{_g(last.get('lower_bound_max'))} |")
-
-
-def _filter_md(fc: dict) -> str:
-    fits = ", ".join(f"w={w}: mean {v['mean_err']:.2g} / max {v['max_err_off_seam']:.2g}"
-                     for w, v in fc["box_width_fit"].items())
-    return (f"Filter check ({fc['material']} {fc['resolution']}², {fc['spp']} spp): "
-            f"Blackman-Harris 1.5 vs box 1.0 max |diff| {fc['bh15_vs_box1_max_abs']:.2g}, "
-            f"Gaussian 3.0 vs box 1.0 {fc['gauss3_vs_box1_max_abs']:.2g}. Cycles' bake vs "
-            f"the mean over a centred w×w-texel box (off seam): {fits}; best fit "
-            f"w = {fc['best_box_width']:g}.\n")
-
-
 # --------------------------------------------------------------------------- main
 def run_all(names: list[str], cfg: dict, res: dict, t0: float) -> None:
     """Every material at the first resolution, then at the next (so a spent total budget
@@ -383,7 +329,7 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     if a.table_from:
         old = json.loads(Path(a.table_from).read_text())
-        print(table_md(old) + ("\n" + _filter_md(old["filter_check"])
+        print(doc_tables.vs_cycles_md(old) + ("\n" + doc_tables.filter_md(old["filter_check"])
                                if "filter_check" in old else ""))
         return 0
     cfg = {k: (dict(v) if isinstance(v, dict) else v)
@@ -405,17 +351,19 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     res: dict = {"machine": machine(), "mode": "quick" if a.quick else "full",
+                 "command": " ".join(["python bench/bake_vs_cycles.py",
+                                      *(argv if argv is not None else sys.argv[1:])]),
                  "tolerance": TOL, "config": {k: (list(v) if isinstance(v, tuple) else v)
                                               for k, v in cfg.items()}, "rows": {}}
     log(f"bake vs Cycles ({res['mode']}): {res['machine']}")
     if not a.no_filter_check:
         res["filter_check"] = filter_check(cfg)
-        log("  " + _filter_md(res["filter_check"]))
+        log("  " + doc_tables.filter_md(res["filter_check"]))
     run_all(names, cfg, res, t0)
     res["total_s"] = time.perf_counter() - t0
     res["machine"]["loadavg_end"] = os.getloadavg()
-    md = table_md(res) + ("\n" + _filter_md(res["filter_check"]) if "filter_check" in res
-                          else "")
+    md = doc_tables.vs_cycles_md(res) + ("\n" + doc_tables.filter_md(res["filter_check"])
+                                         if "filter_check" in res else "")
     (out / "bake_vs_cycles.json").write_text(json.dumps(res, indent=1, default=str))
     (out / "bake_vs_cycles.md").write_text(md)
     log(md)

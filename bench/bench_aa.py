@@ -1,21 +1,26 @@
 """Benchmark of the aa_core engine: point vs IA / RAA / AA on a shader-like expression.
 
-Run: ``python bench/bench_aa.py [--quick]``. Reports point samples per second,
+Run: ``python bench/bench_aa.py [--quick] [--out JSON]``. Reports point samples per second,
 the cost of one area sample (one region bound) relative to one point sample
 for each range arithmetic, and peak traced memory for N regions evaluated in
-fixed-size chunks (memory must stay flat as N grows).
+fixed-size chunks (memory must stay flat as N grows). Writes docs/data/aa_core.json.
 """
 
 from __future__ import annotations
 
 import argparse
-import platform
+import sys
 import time
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 
-from affine_bake.aa_core import arithmetic
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import record  # noqa: E402
+
+from affine_bake.aa_core import arithmetic  # noqa: E402
 
 CHUNK = 10_000
 
@@ -85,15 +90,17 @@ def peak_memory(kind, n):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=record.DATA / "aa_core.json")
     args = ap.parse_args()
+    result = {"machine": record.machine(), "quick": args.quick}
     n = 20_000 if args.quick else 100_000
     repeats = 5 if args.quick else 7
     lo, hi = boxes(n)
     run("aa", lo[:100], hi[:100])  # warm-up
     t = timed_all(("point", "ia", "raa", "aa"), lo, hi, repeats)
-    cpu = platform.processor() or platform.machine()
-    print(f"# aa_core benchmark  {time.strftime('%Y-%m-%d')}  {cpu}"
-          f"  numpy {np.__version__}  N={n} chunk={CHUNK} repeats={repeats} (median CPU time)")
+    result.update(n=n, chunk=CHUNK, repeats=repeats, cpu_s=t,
+                  ratio={k: t[k] / t["point"] for k in ("ia", "raa", "aa")})
+    print(f"# aa_core benchmark N={n} chunk={CHUNK} repeats={repeats} (median CPU time)")
     print(f"point: {n / t['point']:.3e} samples/s")
     for k in ("ia", "raa", "aa"):
         print(f"{k:>5}: {n / t[k]:.3e} regions/s  cost ratio {k}:point = {t[k] / t['point']:.2f}")
@@ -101,13 +108,17 @@ def main():
     for k in ("ia", "raa", "aa"):
         rl, rh = run(k, lo[:20000], hi[:20000])
         ws[k] = float(np.mean(rh - rl))
+    result["mean_width"] = ws
     print(f"mean width: ia {ws['ia']:.4g} raa {ws['raa']:.4g} aa {ws['aa']:.4g}  "
           f"RAA/AA {ws['raa'] / ws['aa']:.3f}")
     sizes = (10_000, 100_000) if args.quick else (10_000, 100_000, 1_000_000)
+    result["peak_mib"] = {}
     for k in ("point", "raa", "aa"):
         mems = [peak_memory(k, s) / 2**20 for s in sizes]
+        result["peak_mib"][k] = dict(zip([str(s) for s in sizes], mems, strict=True))
         print(f"peak traced memory {k:>5}: " + ", ".join(
             f"N={s:.0e}: {m:.1f} MiB" for s, m in zip(sizes, mems, strict=True)))
+    record.write(args.out, result)
 
 
 if __name__ == "__main__":

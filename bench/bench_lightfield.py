@@ -2,7 +2,7 @@
 
     python bench/bench_lightfield.py memory [--sizes 3x128,5x256,9x256] [--full]
     python bench/bench_lightfield.py cycles [--grids 9,17] [--res 256] [--repeats 3]
-    python bench/bench_lightfield.py all          # both; bench/out/lightfield_bench.{json,md}
+    python bench/bench_lightfield.py all          # both; docs/data/lightfield.json
 
 The scene (both): a 2 m plane, mostly Diffuse with a Glossy (GGX, roughness 0.3) patch where
 u, v > 0.75, a Sun of angle 0, a black world, the camera grid at baseline 0.05 around the
@@ -27,8 +27,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -36,8 +34,13 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import doc_tables  # noqa: E402
+import record  # noqa: E402
+
 ROOT = Path(__file__).resolve().parent.parent
-OUT = ROOT / "bench" / "out"
+OUT = ROOT / "docs" / "data"
 FULL_VIEWS, FULL_RES = 17 * 17, 1024
 
 
@@ -229,75 +232,14 @@ def bench_cycles(grid_n: int, res: int, repeats: int) -> dict:
 
 
 # --------------------------------------------------------------------------- report
-def _mb(x: float) -> str:
-    return f"{x / 2 ** 20:,.0f} MB"
-
-
-def _memory_md(mem: dict) -> list[str]:
-    lines = []
-    lines += [f"### Memory of the light-field bake{' (--half)' if mem.get('half') else ''}"
-              " (peak RSS of the job)", "",
-              "| grid | texture | view-texels | evaluations | peak − before | leaves kept "
-              "| storage + writing | peak RSS | wall | EXR |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
-    rows = mem["rows"] + ([mem["full"]] if mem.get("full") else [])
-    for r in rows:
-        lines.append(f"| {r['grid']}×{r['grid']} | {r['res']}² | {r['view_texels']:,} | "
-                     f"{r['adaptive_evaluations']:,} | {_mb(r['job_bytes'])} | "
-                     f"{_mb(r['leaves_bytes'])} | {_mb(r['store_bytes'])} | "
-                     f"{_mb(r['peak_rss'])} | {r['wall_s']:.1f} s | "
-                     f"{r['exr_bytes'] / 2 ** 20:.1f} MB |")
-    f = mem["fit"]
-    lines += ["", f"Model{' (--half)' if mem.get('half') else ''}: views' storage and "
-              f"file writing {f['bytes_per_view_texel']:.1f} bytes per view-texel, "
-              f"one view's transients {f['transient_bytes_per_texel']:.0f} bytes per "
-              f"texel, refinement {f['refine_bytes_per_evaluation']:.0f} bytes per "
-              f"evaluation; 17 × 17 × 1024² (≤ {f['extrapolated_evaluations']:,.0f} "
-              "evaluations, pessimistic) "
-              f"extrapolates to {_mb(f['extrapolated_17x17_1024_bytes'])} for the job "
-              f"({_mb(f['extrapolated_17x17_1024_peak_rss'])} peak RSS) against "
-              f"{_mb(mem['mem_available'])} available.", ""]
-    return lines
-
-
-def markdown(result: dict) -> str:
-    lines = []
-    for key in ("memory", "memory_half"):
-        if result.get(key):
-            lines += _memory_md(result[key])
-    cyc = result.get("cycles")
-    if cyc:
-        lines += ["### Adaptive light-field bake against Cycles (same views)", "",
-                  "| grid | texture | ours: evaluations | ours: wall | Cycles: evaluations "
-                  "(1 spp) | Cycles: wall (median/view) | evaluations ratio | wall ratio "
-                  "| max \\|ours − Cycles\\| |", "|---|---|---|---|---|---|---|---|---|"]
-        for c in cyc:
-            lines.append(
-                f"| {c['grid']}×{c['grid']} | {c['res']}² | {c['ours_evaluations']:,} | "
-                f"{c['ours_wall_s']:.1f} s | {c['cycles_evaluations']:,} | "
-                f"{c['cycles_total_s']:.1f} s ({c['cycles_median_view_s']:.2f} s) | "
-                f"{c['eval_ratio_cycles_over_ours']:.1f}× | "
-                f"{c['wall_ratio_cycles_over_ours']:.2f}× | "
-                f"{c['max_abs_error_vs_cycles']:.2g} |")
-        lines.append("")
-    lines.append(f"Machine: {platform.machine()}, {os.cpu_count()} cores, "
-                 f"Python {platform.python_version()}; {result.get('date', '')}")
-    return "\n".join(lines) + "\n"
-
-
-def write(result: dict, name: str = "lightfield_bench") -> Path:
+def write(result: dict, name: str = "lightfield") -> dict:
     """Merge `result` into OUT/name.json (a memory run keeps the Cycles section and the
-    other way round; the --half memory model is kept as "memory_half") and write the
-    markdown of everything in it."""
-    OUT.mkdir(parents=True, exist_ok=True)
+    other way round; the --half memory model is kept as "memory_half"); return the merge."""
     path = OUT / f"{name}.json"
     merged = json.loads(path.read_text()) if path.exists() else {}
     merged.update(result)
-    result = merged
-    path.write_text(json.dumps(result, indent=2))
-    md = OUT / f"{name}.md"
-    md.write_text(markdown(result))
-    return md
+    record.write(path, merged)
+    return merged
 
 
 def _sizes(text: str) -> list[tuple[int, int]]:
@@ -323,14 +265,13 @@ def main(argv: list[str] | None = None) -> int:
     if a.cmd == "child":
         print(json.dumps(child(a.grid, a.res, a.half)))
         return 0
-    result = {"date": time.strftime("%Y-%m-%d %H:%M")}
+    result = {"machine": record.machine()}
     if a.cmd in ("memory", "all"):
         key = "memory_half" if a.half else "memory"
         result[key] = bench_memory(_sizes(a.sizes), a.full, a.half)
     if a.cmd in ("cycles", "all"):
         result["cycles"] = [bench_cycles(int(g), a.res, a.repeats) for g in a.grids.split(",")]
-    md = write(result)
-    print(md.read_text())
+    print(doc_tables.lightfield_md(write(result)))
     return 0
 
 

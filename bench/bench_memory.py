@@ -12,14 +12,13 @@ each measurement: memory_estimate (what the refusal compares with the free memor
 their ratio, which must stay >= 1 for the estimate to be honest. The shader is a smooth
 UV gradient (RGB: emission colour = UV; grey: emission strength = U, target
 "Emission:Strength"), so the bake's cost is the texel arrays and not the refinement.
-Writes OUT/memory.json (rows of earlier runs are kept unless re-measured).
+Writes OUT/memory.json (default docs/data; rows of earlier runs are kept unless re-measured).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
 import shutil
 import subprocess
@@ -27,6 +26,10 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import record  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 MATERIALS = {"rgb": ("emit", 3), "grey": ("Emission:Strength", 1)}
@@ -92,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--sizes", type=int, nargs="+", default=[2048, 4096, 8192])
     p.add_argument("--kinds", nargs="+", default=list(MATERIALS), choices=list(MATERIALS))
-    p.add_argument("--out", type=Path, default=ROOT / "bench" / "out")
+    p.add_argument("--out", type=Path, default=ROOT / "docs" / "data")
     args = p.parse_args(argv)
 
     sys.path.insert(0, str(ROOT.parent))
@@ -117,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(_line(row), flush=True)
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    result = {"machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
+    result = {"machine": {**record.machine(), "platform": platform.platform(),
                           "available_gib": available_memory() / 2**30},
               "rows": rows}
     args.out.mkdir(parents=True, exist_ok=True)

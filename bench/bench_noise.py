@@ -1,6 +1,7 @@
 """Benchmark of Perlin-noise range bounds: fBm (Noise Texture) bounds per region.
 
-Run: ``python bench/bench_noise.py [--quick] [--n N] [--n-ref N] [--repeats R]``.
+Run: ``python bench/bench_noise.py [--quick] [--n N] [--n-ref N] [--repeats R] [--out JSON]``;
+writes docs/data/noise.json.
 
 For 2D/3D/4D fBm (roughness 0.5, lacunarity 2, normalized) with detail 2 and 8, over
 boxes in two workloads:
@@ -23,14 +24,19 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import platform
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from affine_bake.aa_core import arithmetic
-from affine_bake.shader_nodes.nodes import noise as nz
-from affine_bake.shader_nodes.nodes import perlin
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import record  # noqa: E402
+
+from affine_bake.aa_core import arithmetic  # noqa: E402
+from affine_bake.shader_nodes.nodes import noise as nz  # noqa: E402
+from affine_bake.shader_nodes.nodes import perlin  # noqa: E402
 
 NEW = perlin._region_range
 REF = perlin._region_range_ref
@@ -98,11 +104,13 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--samples", type=int, default=64)
     ap.add_argument("--dims", type=str, default="2,3,4")
+    ap.add_argument("--out", type=Path, default=record.DATA / "noise.json")
     args = ap.parse_args()
     if args.quick:
         args.n, args.n_ref, args.repeats, args.samples = 2000, 200, 3, 16
-    print(f"# {platform.python_version()} numpy {np.__version__} {platform.processor()}"
-          f" n={args.n} n_ref={args.n_ref} repeats={args.repeats} (CPU time, median)")
+    result = {"machine": record.machine(), "n": args.n, "n_ref": args.n_ref,
+              "repeats": args.repeats, "samples": args.samples, "rows": []}
+    print(f"# n={args.n} n_ref={args.n_ref} repeats={args.repeats} (CPU time, median)")
     print("| dims | detail | boxes | before µs/region | after µs/region | speed-up |"
           " width after/before (median) | violations |")
     print("|---|---|---|---|---|---|---|---|")
@@ -122,8 +130,12 @@ def main():
                 ratio = np.median((bhi[r] - blo[r]) / (rhi - rlo))
                 bad = violations(lo, hi, blo, bhi, detail, scale, args.samples)
                 label = "cell 1/64..1/8" if kind == "cell" else f"uv 1/256..1/32 × {scale:g}"
+                result["rows"].append({"dims": dims, "detail": detail, "boxes": label,
+                                       "ref_us": us_ref, "new_us": us_new,
+                                       "width_ratio": float(ratio), "violations": bad})
                 print(f"| {dims}D | {detail:g} | {label} | {us_ref:.0f} | {us_new:.1f} |"
                       f" {us_ref / us_new:.1f}× | {ratio:.3f} | {bad} |", flush=True)
+    record.write(args.out, result)
 
 
 if __name__ == "__main__":

@@ -3,15 +3,12 @@ Cycles' bake timed, and k×k block means (the texel-mean reference)."""
 
 from __future__ import annotations
 
-import datetime as _dt
 import os
-import platform
 import sys
 import time
-from pathlib import Path
 
-import bpy
 import numpy as np
+from record import machine  # noqa: F401  (re-exported for the benchmarks)
 
 from affine_bake.tests.support import oracle
 
@@ -34,25 +31,6 @@ class Quiet:
         os.dup2(self.saved, 1)
         os.close(self.null)
         os.close(self.saved)
-
-
-def machine() -> dict:
-    """Date, CPU model, cores, load, Python, numpy and Blender versions."""
-    try:
-        load = os.getloadavg()
-    except OSError:
-        load = None
-    cpu = platform.processor()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"date": _dt.datetime.now().isoformat(timespec="seconds"), "cpu": cpu,
-            "cores": os.cpu_count(), "loadavg_start": load, "python": platform.python_version(),
-            "numpy": np.__version__, "blender": bpy.app.version_string}
 
 
 def cycles_bake(obj, mat, res: int, spp: int = 1) -> tuple[np.ndarray, float]:

@@ -263,12 +263,6 @@ MATERIALS: dict[str, Callable[..., bpy.types.Material]] = {
     "voronoi": voronoi, "wave": wave, "brick": brick, "magic": magic, "noise4d": noise4d,
 }
 TABLE1 = ("screen", "wood", "marble", "bumpmap", "eroded")
-# Heidrich's Table 1 (100 MHz R4000, 4096 samples): time per sample in us, point and AA.
-PAPER_TABLE1 = {
-    "screen": (24, 214, 4.57, 33.8), "wood": (803, 6738, 8.34, 86.33),
-    "marble": (438, 2881, 9.46, 88.2), "bumpmap": (59, 487, 3.76, 20.43),
-    "eroded": (296, 2634, 18.06, 193.38),
-}
 
 
 # --------------------------------------------------------------------------- scenes

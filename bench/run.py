@@ -35,6 +35,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import doc_tables  # noqa: E402
 import materials as M  # noqa: E402
 import opcount  # noqa: E402
 import scaling  # noqa: E402
@@ -452,90 +453,16 @@ def run_vs_cycles(quick: bool, out: Path) -> dict:
 
 
 # --------------------------------------------------------------------------- tables
-def fmt_us(x) -> str:
-    return "–" if x is None else (f"{x:.3g}" if x < 1000 else f"{x:,.0f}")
-
-
 def tables_md(res: dict) -> str:
-    L = []
-    t1 = res["table1"]
-    big = str(res["config"]["t1_points"][1])
-    small = str(res["config"]["t1_points"][0])
-    L.append(f"| material | IR nodes | elementary ops / sample (numpy element ops; ar calls) "
-             f"| point µs ({small} / {big}) | IA µs ({small} / {big}) | RAA µs (same) "
-             "| AA µs (same) "
-             f"| IA:pt | RAA:pt | AA:pt ({small} / {big}) | paper AA:pt "
-             "| mean half-width IA / AA |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, r in t1.items():
-        if "error" in r:
-            L.append(f"| {name} | skipped: {r['error']} |" + " |" * 10)
-            continue
-        paper = M.PAPER_TABLE1.get(name)
-        pr = f"1:{paper[3] / paper[2]:.1f}" if paper else "–"
-
-        def us(m, key, r=r):
-            run = r["area"][m]["runs"].get(key, {})
-            if "us" not in run:
-                return "skipped" if "skipped" in run else "–"
-            return fmt_us(run["us"]) + (f" (n={run['n']})" if run["n"] != int(key) else "")
-
-        def ratio(m, r=r):
-            big_r = (r.get("ratio_big") or {}).get(m)
-            return f"1:{r['ratio'][m]:.0f}" + (f" / 1:{big_r:.0f}" if big_r else "")
-
-        w = {m: r["area"][m]["runs"].get(small, {}).get("mean_half_width") for m in METHODS}
-        ops = r.get("ops", {})
-        L.append(f"| {name} | {r['ir_nodes']} | "
-                 + (f"{ops['ufunc_ops']:,.0f}; {ops['ar_calls']}" if ops else "–") + " | "
-                 f"{fmt_us(r['point'][small])} / {fmt_us(r['point'].get(big))} | "
-                 + " | ".join(f"{us(m, small)} / {us(m, big)}" for m in METHODS) + " | "
-                 + " | ".join(ratio(m) for m in METHODS)
-                 + f" | {pr} | "
-                 + (f"{w['ia']:.4f} / {w['aa']:.4f}" if w["ia"] is not None
-                    and w["aa"] is not None else "–") + " |")
-    L.append("")
+    """The tables of one run (bench/doc_tables.py renders them, and the docs, from JSON)."""
+    parts = [doc_tables.table1_md(res)] if res["table1"] else []
     if "figure23" in res:
-        f = res["figure23"]
-        L.append("| wood 512² | texels evaluated | time per texel | > 1/256 | > 0.05 "
-                 "| median | 90 % | 99 % | max |")
-        L.append("|---|---|---|---|---|---|---|---|---|")
-        for m in ("ia", "aa"):
-            g = f[m]
-            L.append(f"| {m.upper()} | {f['texels']} | {g['us_per_texel'] / 1000:.1f} ms | "
-                     f"{g['frac_over_1_256']:.1%} | {g['frac_over_0_05']:.1%} | {g['q50']:.4f} "
-                     f"| {g['q90']:.4f} | {g['q99']:.4f} | {g['max']:.4f} |")
-        L.append("")
-    L.append("| material | ref k (own error max / mean) | Cycles 1 spp: s, max, mean "
-             "| Cycles max spp: s, max, mean | MC max spp run: spp, s, max, mean "
-             "| AA tightest: tol, s, measured max, certified max | RAA tightest | IA |")
-    L.append("|---|---|---|---|---|---|---|---|")
-    for name, ch in res["charts"].items():
-        if "error" in ch:
-            L.append(f"| {name} | skipped: {ch['error']} |" + " |" * 6)
-            continue
-        c = ch["series"]["cycles"]
-        mc = ch["series"]["mc"]
-
-        def b(pts):
-            if not pts:
-                return "–"
-            p = pts[-1]
-            return (f"1/{1 / p['tolerance']:.0f}{' capped' if p['capped'] else ''}, "
-                    f"{p['s']:.1f}, {p['max_err']:.3g}, {p['certified_max']:.3g}")
-
-        r = ch["ref_vs_half_k"]
-        L.append(f"| {name} | {ch['ref_k']} ({r['max_err']:.1e} / {r['mean_err']:.1e}) | "
-                 f"{c[0]['s']:.2f}, {c[0]['max_err']:.3g}, {c[0]['mean_err']:.2g} | "
-                 f"{c[-1]['spp']}: {c[-1]['s']:.2f}, {c[-1]['max_err']:.3g}, "
-                 f"{c[-1]['mean_err']:.2g} | "
-                 + (f"{mc[-1]['spp']}, {mc[-1]['s']:.2f}, {mc[-1]['max_err']:.3g}, "
-                    f"{mc[-1]['mean_err']:.2g}" if mc else "–") + " | "
-                 + " | ".join(b(ch["series"][m]) for m in ("aa", "raa", "ia")) + " |")
-    L.append("")
+        parts.append(doc_tables.fig23_md(res["figure23"]))
+    if res["charts"]:
+        parts.append(doc_tables.charts_md(res["charts"]))
     if "scaling" in res:
-        L.append(scaling.tables(res["scaling"]))
-    return "\n".join(L)
+        parts.append(scaling.tables(res["scaling"]))
+    return "\n".join(parts)
 
 
 # --------------------------------------------------------------------------- main

@@ -1,14 +1,19 @@
 """Measure the numbers of docs/stability.md and draw its figures.
 
-    .venv/bin/python tests/stability_measure.py [section ...] [--big] [--img]
+    .venv/bin/python tests/support/stability_measure.py [section ...] [--big] [--img]
 
 Sections: disc, singular, wrap, growth, detail, freq, mesh (default: all but mesh).
 `--big` adds the 1M-triangle mesh (≈ 2 GB RSS, a minute); `--img` redraws
-docs/img/stability_*.png. Numbers vary with machine load; ratios are stable.
+docs/img/stability_*.png. Numbers vary with machine load; ratios are stable. Every table
+printed is also written, section by section, to docs/data/stability.json (merged into the
+sections already there), which bench/doc_tables.py renders into docs/stability.md.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
+import json
 import sys
 import time
 from pathlib import Path
@@ -18,7 +23,9 @@ import numpy as np
 from affine_bake.tests.support import stability_cases as sc  # noqa: E402
 from affine_bake.tests.support import stability_util as su  # noqa: E402
 
-IMG = Path(__file__).resolve().parents[2] / "docs" / "img"
+ROOT = Path(__file__).resolve().parents[2]
+IMG = ROOT / "docs" / "img"
+DATA = ROOT / "docs" / "data" / "stability.json"
 
 
 def _sampler(build):
@@ -239,36 +246,76 @@ def main(argv: list[str]) -> None:
     big = "--big" in argv
     sections = [a for a in argv if not a.startswith("--")] or [
         "disc", "singular", "wrap", "growth", "detail", "freq"]
+    sys.path.insert(0, str(ROOT / "bench"))
+    import record
+
+    result = json.loads(DATA.read_text()) if DATA.is_file() else {"sections": {}}
     for sec in sections:
         print(f"\n## {sec}\n", flush=True)
-        if sec == "disc":
-            table(sc.DISCONTINUITIES, 16)
-            print()
-            bake_stats({k: sc.DISCONTINUITIES[k] for k in ("checker", "wave_saw", "step")})
-            if img:
-                discontinuity_image()
-        elif sec == "singular":
-            table(sc.SINGULAR, 15)
-            print()
-            bake_stats({k: sc.SINGULAR[k] for k in ("tan_pole", "log", "sqrt")})
-        elif sec == "wrap":
-            table(sc.NEAR_WRAP, 8, k=5)
-            print()
-            table(sc.LARGE_SCALE, 8, k=7)
-            print()
-            wrap_floor(img)
-        elif sec == "growth":
-            growth()
-        elif sec == "detail":
-            detail()
-        elif sec == "freq":
-            from test_stability_frequency import HIGH
+        t = time.perf_counter()
+        with contextlib.redirect_stdout(_Tee()) as tee:
+            _section(sec, img, big)
+        result["sections"][sec] = {"machine": record.machine(),
+                                   "seconds": time.perf_counter() - t,
+                                   "tables": tables_of(tee.getvalue())}
+        record.write(DATA, result)
 
-            table(HIGH, 8)
-            print()
-            bake_stats(HIGH)
-        elif sec == "mesh":
-            mesh(big)
+
+def tables_of(text: str) -> list[dict]:
+    """The markdown tables of ``text``: columns and rows of cells."""
+    tables: list[dict] = []
+    lines = text.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("|") and (i == 0 or not lines[i - 1].startswith("|")):
+            tables.append({"columns": _cells(line), "rows": []})
+        elif line.startswith("|") and not line.startswith("|---"):
+            tables[-1]["rows"].append(_cells(line))
+    return tables
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split(" | ")]
+
+
+class _Tee(io.StringIO):
+    """Collects what a section prints and still shows it."""
+
+    def write(self, text: str) -> int:
+        sys.__stdout__.write(text)
+        sys.__stdout__.flush()
+        return super().write(text)
+
+
+def _section(sec: str, img: bool, big: bool) -> None:
+    """Print the tables of one section (and draw its figures with ``img``)."""
+    if sec == "disc":
+        table(sc.DISCONTINUITIES, 16)
+        print()
+        bake_stats({k: sc.DISCONTINUITIES[k] for k in ("checker", "wave_saw", "step")})
+        if img:
+            discontinuity_image()
+    elif sec == "singular":
+        table(sc.SINGULAR, 15)
+        print()
+        bake_stats({k: sc.SINGULAR[k] for k in ("tan_pole", "log", "sqrt")})
+    elif sec == "wrap":
+        table(sc.NEAR_WRAP, 8, k=5)
+        print()
+        table(sc.LARGE_SCALE, 8, k=7)
+        print()
+        wrap_floor(img)
+    elif sec == "growth":
+        growth()
+    elif sec == "detail":
+        detail()
+    elif sec == "freq":
+        from affine_bake.tests.bake.test_stability_frequency import HIGH
+
+        table(HIGH, 8)
+        print()
+        bake_stats(HIGH)
+    elif sec == "mesh":
+        mesh(big)
 
 
 if __name__ == "__main__":
