@@ -123,10 +123,8 @@ def main(argv: list[str] | None = None) -> int:
     result = {"machine": {**record.machine(), "platform": platform.platform(),
                           "available_gib": available_memory() / 2**30},
               "rows": rows}
-    args.out.mkdir(parents=True, exist_ok=True)
     result["rows"] = _merged(args.out / "memory.json", rows)
-    (args.out / "memory.json").write_text(json.dumps(result, indent=1))
-    print(f"-> {args.out / 'memory.json'}")
+    record.write(args.out / "memory.json", result)
     return 0 if all(r["exit"] == 0 for r in rows) else 1
 
 

@@ -32,6 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     result["command_s"] = time.perf_counter() - t
     demo = json.loads((a.out / "demo.json").read_text())
     stats = demo["stats"]
+    stats = json.loads(stats) if isinstance(stats, str) else stats
     result.update(psnr_db=demo["psnr_db"], total_s=demo["total_s"],
                   stats={k: stats[k] for k in (
                       "resolution", "auto", "tolerance", "method", "certified_max_error",

@@ -368,8 +368,9 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "memory": lambda: memory_md(load("memory")),
 }
 # the tables of stability_measure.py's sections that docs/stability.md shows
-STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("wrap", 0), ("wrap", 2),
-             ("growth", 0), ("growth", 1), ("detail", 0), ("freq", 0), ("mesh", 0))
+STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap", 0),
+             ("wrap", 2), ("growth", 0), ("growth", 1), ("detail", 0), ("freq", 0), ("freq", 1),
+             ("mesh", 0))
 BLOCKS.update({f"stability-{sec}-{i}": (lambda sec=sec, i=i: stability_md(sec, i))
                for sec, i in STABILITY})
 DATA_FILES = ("aa_core", "table1", "bake_vs_cycles", "noise", "tape", "demo", "lightfield",

@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -252,23 +253,25 @@ def main(argv: list[str]) -> None:
     result = json.loads(DATA.read_text()) if DATA.is_file() else {"sections": {}}
     for sec in sections:
         print(f"\n## {sec}\n", flush=True)
-        t = time.perf_counter()
+        t, started, load = time.perf_counter(), record.machine()["date"], list(os.getloadavg())
         with contextlib.redirect_stdout(_Tee()) as tee:
             _section(sec, img, big)
-        result["sections"][sec] = {"machine": record.machine(),
-                                   "seconds": time.perf_counter() - t,
+        machine = record.machine()
+        machine.update(date=started, loadavg_start=load, loadavg_end=machine["loadavg_start"])
+        result["sections"][sec] = {"machine": machine, "seconds": time.perf_counter() - t,
                                    "tables": tables_of(tee.getvalue())}
         record.write(DATA, result)
 
 
 def tables_of(text: str) -> list[dict]:
-    """The markdown tables of ``text``: columns and rows of cells."""
+    """The markdown tables of ``text`` (a header is the line above a ``|---`` line; other
+    lines, such as Blender's bake messages between rows, are skipped): columns and rows."""
     tables: list[dict] = []
-    lines = text.splitlines()
-    for i, line in enumerate(lines):
-        if line.startswith("|") and (i == 0 or not lines[i - 1].startswith("|")):
+    lines = text.splitlines() + [""]
+    for line, after in zip(lines, lines[1:], strict=False):
+        if line.startswith("|") and after.startswith("|---"):
             tables.append({"columns": _cells(line), "rows": []})
-        elif line.startswith("|") and not line.startswith("|---"):
+        elif line.startswith("|") and not line.startswith("|---") and tables:
             tables[-1]["rows"].append(_cells(line))
     return tables
 
