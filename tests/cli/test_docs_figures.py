@@ -25,7 +25,7 @@ PROSE_TABLES = {
     "design.md": {"| folder | bpy | what it is |"},
     "stability.md": {"| file | what |", "| input | Cycles | Affine Bake | test |",
                      "| case | what happens | test |"},
-    "README.md": {"| folder | what |"},
+    "README.md": {"| folder | bpy | what |"},
 }
 
 
