@@ -1,13 +1,18 @@
 # Affine Bake: set-up, demo, tests, benchmarks. Every target bootstraps .venv/ on first use.
-PYTHON_311 ?= python3.11
+# bpy 5.1+ is built for Python 3.13 only; pyenv installs are found when python3.13 is not on PATH.
+PYTHON_313 ?= $(shell for p in $$(command -v python3.13) $(HOME)/.pyenv/versions/3.13*/bin/python3.13 \
+  /root/.pyenv/versions/3.13*/bin/python3.13; do "$$p" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 13))' \
+  2>/dev/null && { echo "$$p"; break; }; done)
+BPY := 5.2.*
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OPENEXR := 3.5.3
-WHEEL_PLATFORMS := manylinux_2_28_x86_64 win_amd64 macosx_11_0_arm64
+WHEEL_PLATFORMS := manylinux_2_28_x86_64 win_amd64 macosx_11_0_arm64 macosx_10_15_x86_64
+WHEEL_PYTHONS := 311 313
 PIP := $(PY) -m pip --disable-pip-version-check -q
 
-.PHONY: demo test bench bench-quick lint wheels extension venv clean
+.PHONY: demo test test-matrix bench bench-quick lint wheels extension venv clean
 
 demo: $(STAMP)
 	$(PY) -m affine_bake demo --out demo_out
@@ -15,6 +20,10 @@ demo: $(STAMP)
 test: $(STAMP) wheels
 	$(PY) -m ruff check .
 	$(PY) -m pytest tests
+
+# bpy 4.5 LTS, 5.0 and 5.3, each in .venvs/<version>/, on the Blender-facing test groups.
+test-matrix: wheels
+	$(PY) matrix/run.py
 
 bench: $(STAMP)
 	$(PY) bench/run.py
@@ -28,26 +37,26 @@ lint: $(STAMP)
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml
-	@command -v $(PYTHON_311) >/dev/null 2>&1 || { \
-	  echo "error: Python 3.11 is required (bpy 5.0.1 is built for it); install python3.11 or run make PYTHON_311=/path/to/python3.11" >&2; exit 1; }
-	@$(PYTHON_311) -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))' || { \
-	  echo "error: $(PYTHON_311) is not Python 3.11" >&2; exit 1; }
-	test -x $(PY) || $(PYTHON_311) -m venv $(VENV)
-	$(PIP) install "bpy==5.0.1" "numpy<2" "OpenEXR==$(OPENEXR)" pytest hypothesis ruff matplotlib pyinstrument
+	@test -n "$(PYTHON_313)" || { \
+	  echo "error: Python 3.13 is required (bpy 5.2 LTS is built for it); install Python 3.13 (e.g. pyenv install 3.13) or run make PYTHON_313=/path/to/python3.13" >&2; exit 1; }
+	@$(PYTHON_313) -c 'import sys; sys.exit(sys.version_info[:2] != (3, 13))' || { \
+	  echo "error: $(PYTHON_313) is not Python 3.13" >&2; exit 1; }
+	test -x $(PY) || $(PYTHON_313) -m venv $(VENV)
+	$(PIP) install "bpy==$(BPY)" "numpy>=2" "OpenEXR==$(OPENEXR)" pytest hypothesis ruff matplotlib pyinstrument
 	$(PIP) install --no-deps -e .
 	touch $(STAMP)
 
 # The OpenEXR wheels the extension bundles (Blender ships numpy, not OpenEXR).
 wheels: $(STAMP)
 	@mkdir -p wheels
-	@for p in $(WHEEL_PLATFORMS); do \
-	  ls wheels/openexr-$(OPENEXR)-cp311-cp311-$$p.whl >/dev/null 2>&1 || \
+	@for v in $(WHEEL_PYTHONS); do for p in $(WHEEL_PLATFORMS); do \
+	  ls wheels/openexr-$(OPENEXR)-cp$$v-cp$$v-$$p.whl >/dev/null 2>&1 || \
 	  $(PIP) download "OpenEXR==$(OPENEXR)" --only-binary=:all: --no-deps --platform $$p \
-	    --python-version 3.11 --implementation cp --abi cp311 -d wheels || exit 1; \
-	done
+	    --python-version 3.$${v#3} --implementation cp --abi cp$$v -d wheels || exit 1; \
+	done; done
 
 extension: wheels
 	$(PY) -m affine_bake build-extension --out dist
 
 clean:
-	rm -rf $(VENV) wheels dist build demo_out .pytest_cache .ruff_cache
+	rm -rf $(VENV) .venvs wheels dist build demo_out .pytest_cache .ruff_cache

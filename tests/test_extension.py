@@ -63,7 +63,12 @@ def test_zip_leaves_out_tests_bench_docs_and_venv(built_zip):
     names = zipfile.ZipFile(built_zip).namelist()
     assert "blender_manifest.toml" in names and "__init__.py" in names
     assert "aa_core/__init__.py" in names
-    assert sum(n.startswith("wheels/openexr-") for n in names) == 3
+    # cp311 (Blender 4.2-5.0) and cp313 (5.1+) on linux-x64, windows-x64, macos-arm64, macos-x64
+    wheels = [n for n in names if n.startswith("wheels/openexr-")]
+    assert len(wheels) == 8, wheels
+    for tag in ("cp311", "cp313"):
+        for plat in ("manylinux", "win_amd64", "macosx_11_0_arm64", "macosx_10_15_x86_64"):
+            assert any(tag in n and plat in n for n in wheels), (tag, plat)
     for excluded in ("tests/", "bench/", "docs/", ".venv/", ".git/", "Makefile"):
         assert not any(n.startswith(excluded) for n in names), excluded
 
