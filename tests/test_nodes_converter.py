@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 
+import bpy
 import numpy as np
 import pytest
 
@@ -242,6 +243,8 @@ VECTOR_OPERATIONS = ["ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "C
                      "DISTANCE", "LENGTH", "SCALE", "NORMALIZE", "ABSOLUTE", "POWER", "SIGN",
                      "MINIMUM", "MAXIMUM", "FLOOR", "CEIL", "FRACTION", "MODULO", "WRAP",
                      "SNAP", "SINE", "COSINE", "TANGENT"]
+if bpy.app.version >= (5, 1, 0):  # Vector Math Round arrived in Blender 5.1
+    VECTOR_OPERATIONS.append("ROUND")
 VALUE_OUTPUT = {"DOT_PRODUCT", "DISTANCE", "LENGTH"}
 VECTOR_SWEEPS: dict[str, tuple] = {
     "POWER": (((1.5, 1.2, 1.0), (0.6, 0.4, 0.5)), ((1.5, 2.0, 1.0), (0.0, 1.0, 2.0))),

@@ -279,4 +279,6 @@ def test_generator_covers_the_registry():
         assert not bad & set(specs[node_type].enums[prop])
     assert "MINKOWSKI" in specs["ShaderNodeTexVoronoi"].enums["distance"]
     assert len(specs["ShaderNodeMath"].enums["operation"]) == 41
-    assert len(specs["ShaderNodeVectorMath"].enums["operation"]) == 29
+    # Vector Math Round arrived in Blender 5.1
+    assert len(specs["ShaderNodeVectorMath"].enums["operation"]) == (
+        30 if bpy.app.version >= (5, 1, 0) else 29)

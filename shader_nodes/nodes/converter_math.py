@@ -240,6 +240,7 @@ VECTOR_OPERATIONS: dict[str, Callable[..., Any]] = {
     "MAXIMUM": _componentwise(lambda ar, x, y: ar.max(x, y)),
     "FLOOR": _vector(lambda ar, a, b, c, s: tuple(ar.floor(x) for x in a)),
     "CEIL": _vector(lambda ar, a, b, c, s: tuple(ar.ceil(x) for x in a)),
+    "ROUND": _vector(lambda ar, a, b, c, s: tuple(ar.floor(x + 0.5) for x in a)),  # 5.1+
     "FRACTION": _vector(lambda ar, a, b, c, s: tuple(ar.fract(x) for x in a)),
     "MODULO": _componentwise(lambda ar, x, y: ar.safe_modulo(x, y)),
     "WRAP": _vector(lambda ar, a, b, c, s: _each(lambda x, y, z: ar.wrap(x, y, z), a, b, c)),
