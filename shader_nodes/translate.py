@@ -124,6 +124,19 @@ def _target_socket(material: Any, target: str) -> Any:
     return candidates[0]
 
 
+def version_gap(bl_idname: str, props: dict, version: tuple) -> str | None:
+    """Why a supported node does not match Cycles of Blender `version` (None if it does).
+
+    The node maths follow Cycles 5.x; where an older Cycles computes a node differently and
+    that difference is not modelled, the bake refuses (docs/versions.md lists them)."""
+    if (bl_idname == "ShaderNodeTexVoronoi" and tuple(version) < (5, 0, 0)
+            and props.get("voronoi_dimensions", "3D") != "1D"):
+        return (f"Blender {'.'.join(map(str, version[:2]))}'s Voronoi hashes 2D-4D cells with "
+                "Jenkins lookup3, Affine Bake models the PCG hash of Blender 5.0 and later; "
+                "bake this material in Blender 5.0+ or use 1D Voronoi")
+    return None
+
+
 class _Translator:
     """One translation: walks from the target socket upstream, adding nodes as reached."""
 
@@ -238,10 +251,14 @@ class _Translator:
         name = scope.prefix + node.name
         if name in self.graph.nodes:
             return name
+        props = extract_props(node)
         if node.bl_idname not in registry.NODE_FUNCTIONS:
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}")
-        irn = ir.Node(name, node.bl_idname, props=extract_props(node), label=node.label,
+        elif gap := version_gap(node.bl_idname, props, bpy.app.version):
+            where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
+            self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}: {gap}")
+        irn = ir.Node(name, node.bl_idname, props=props, label=node.label,
                       output_types={s.identifier: s.type for s in node.outputs})
         self.graph.add(irn)  # before recursion: a cycle cannot loop forever
         for sock in node.inputs:

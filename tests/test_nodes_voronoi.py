@@ -16,10 +16,13 @@ from __future__ import annotations
 import itertools
 import json
 
+import bpy
 import numpy as np
 import pytest
 
 from affine_bake import oracle
+from affine_bake.shader_nodes import translate
+from affine_bake.shader_nodes.errors import UnsupportedNodeError
 from affine_bake.tests import cycles_check
 
 METHODS = ("aa", "raa", "ia")
@@ -39,6 +42,12 @@ def sock(collection, identifier: str):
     return next(s for s in collection if s.identifier == identifier)
 
 
+def skip_unmodelled(dims: str) -> None:
+    """Blender 4.x hashes 2D-4D cells with lookup3: the bake refuses there (tested below)."""
+    if dims != "1D" and bpy.app.version < (5, 0, 0):
+        pytest.skip(f"{dims} Voronoi is refused on Blender {bpy.app.version_string}")
+
+
 def outputs_of(dims: str, feature: str) -> tuple[str, ...]:
     """The outputs the node shows: W only in 1D and 4D, no Position in 1D."""
     outs = OUTPUTS[feature]
@@ -50,6 +59,7 @@ def outputs_of(dims: str, feature: str) -> tuple[str, ...]:
 def voronoi_scene(shape: str, dims: str, feature: str, metric: str, output: str,
                   rotate: bool = False, normalize: bool = False, **inputs):
     """Generated (optionally rotated by a Mapping) → Voronoi → Emission on a plane or sphere."""
+    skip_unmodelled(dims)
     oracle.reset_scene()
     obj = oracle.add_plane() if shape == "plane" else oracle.add_uv_sphere()
     mat, color_in = oracle.emission_material()
@@ -192,6 +202,7 @@ def test_bounds_are_per_cell_tight():
 def test_linked_randomness_points():
     """Settings fed per texel (Randomness from the X coordinate) are honoured pointwise and
     give sound (if unbounded) range bounds."""
+    skip_unmodelled("2D")
     oracle.reset_scene()
     obj = oracle.add_plane()
     mat, color_in = oracle.emission_material()
@@ -219,6 +230,7 @@ def teardown_module(module):
                                                   ("4D", "F1", "Distance")])
 def test_linked_w(dims, feature, output):
     """W fed by the X coordinate (scaled by 3), so 1D/4D vary along the surface."""
+    skip_unmodelled(dims)
     oracle.reset_scene()
     obj = oracle.add_plane()
     mat, color_in = oracle.emission_material()
@@ -235,3 +247,28 @@ def test_linked_w(dims, feature, output):
     nt.links.new(sock(v.outputs, output), color_in)
     point_check(obj, f"linked-w-{dims}-{feature}")
     bounds_check(obj, f"linked-w-{dims}-{feature}")
+
+
+@pytest.mark.parametrize("dims", DIMS)
+def test_voronoi_refused_where_the_hash_is_not_modelled(dims):
+    """On Blender 4.x, 2D-4D Voronoi (lookup3 cell hash) is refused up front, naming the
+    node; 1D (lookup3 in every version) and Blender 5.0+ (PCG) translate."""
+    oracle.reset_scene()
+    mat, color_in = oracle.emission_material()
+    v = mat.node_tree.nodes.new("ShaderNodeTexVoronoi")
+    v.name = "Cells"
+    v.voronoi_dimensions = dims
+    mat.node_tree.links.new(sock(v.outputs, "Distance"), color_in)
+    if dims != "1D" and bpy.app.version < (5, 0, 0):
+        with pytest.raises(UnsupportedNodeError, match="'Cells'.*lookup3"):
+            translate.translate(mat)
+    else:
+        assert "Cells" in translate.translate(mat).nodes
+
+
+def test_version_gap_names_blender_4_voronoi():
+    props = {"voronoi_dimensions": "2D"}
+    assert "lookup3" in translate.version_gap("ShaderNodeTexVoronoi", props, (4, 5, 3))
+    assert translate.version_gap("ShaderNodeTexVoronoi", props, (5, 0, 1)) is None
+    assert translate.version_gap("ShaderNodeTexVoronoi", {"voronoi_dimensions": "1D"},
+                                 (4, 5, 3)) is None
