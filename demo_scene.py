@@ -12,6 +12,8 @@ DEMO_MATERIAL = "Wood"
 def build_wood_material(name: str = DEMO_MATERIAL) -> bpy.types.Material:
     """Noise-perturbed rings through a colour ramp, emitted (so the bake is the whole look)."""
     mat = bpy.data.materials.new(name)
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     if mat.node_tree is None:  # Blender < 5.0 makes node-less materials
         mat.use_nodes = True
     nt = mat.node_tree

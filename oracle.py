@@ -96,6 +96,8 @@ def bake_emit(
 def bake_coverage(obj: bpy.types.Object, resolution: int = 64) -> np.ndarray:
     """(H, W) bool: texels whose centre lies on a face, from a bake of constant emission 1."""
     mat = bpy.data.materials.new("_affine_bake_coverage")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
@@ -125,6 +127,8 @@ def emission_material(name: str = "Oracle") -> tuple[bpy.types.Material, bpy.typ
     Returns the material and the Emission's Color input, for a test to link into.
     """
     mat = bpy.data.materials.new(name)
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")

@@ -64,6 +64,8 @@ def _load_image(path: str) -> bpy.types.Image:
 def make_preview_material(original, images: dict, constants: dict, uv_map: str | None = None):
     """A new material: Emission from the emit map, or a Principled BSDF fed by pbr maps."""
     mat = bpy.data.materials.new((original.name if original else "Bake") + PREVIEW_SUFFIX)
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     if mat.node_tree is None:  # Blender < 5.0 makes node-less materials
         mat.use_nodes = True
     nt = mat.node_tree

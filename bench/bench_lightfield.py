@@ -53,6 +53,8 @@ def build_scene(grid_n: int, baseline: float = 0.05):
     obj = oracle.add_plane(2.0)
     obj.name = "LFPlane"
     mat = bpy.data.materials.new("LF")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")

@@ -39,6 +39,8 @@ class ViewRenderer:
         img = bpy.data.images.new("_lf_view", texture_res, texture_res, float_buffer=True,
                                   alpha=True)
         mat = bpy.data.materials.new("_lf_emission")
+        if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+            mat.use_nodes = True
         nt = mat.node_tree
         nt.nodes.clear()
         o = nt.nodes.new("ShaderNodeOutputMaterial")

@@ -123,6 +123,8 @@ def specs() -> dict[str, NodeSpec]:
     load_all()
     base = {p.identifier for p in bpy.types.Node.bl_rna.properties}
     mat = bpy.data.materials.new("_graphgen_specs")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     out: dict[str, NodeSpec] = {}
     try:
@@ -348,6 +350,8 @@ def special_props() -> dict[str, list[dict]]:
     from affine_bake.shader_nodes.translate import extract_props
 
     mat = bpy.data.materials.new("_graphgen_special")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     out: dict[str, list[dict]] = {}
     try:

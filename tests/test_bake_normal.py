@@ -22,6 +22,8 @@ def _normal_map_material(obj, strength: float, space: str = "TANGENT", mix: floa
     mixed with a Noise colour (a moderate tilt, inside the range where Cycles' Principled
     keeps the normal as given, see docs/baking.md)."""
     mat = bpy.data.materials.new("NormalMapped")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     bsdf = nt.nodes.get("Principled BSDF")
     nmap = nt.nodes.new("ShaderNodeNormalMap")
@@ -99,6 +101,8 @@ def test_tangent_normal_bounds_contain_cycles(scene, kind, method):
 def test_unlinked_normal_is_the_flat_colour(scene):
     obj = oracle.add_uv_sphere()
     mat = bpy.data.materials.new("Flat")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     obj.data.materials.append(mat)
     ours = api.Sampler(obj, target=TARGET).points(oracle.bake_sample_uvs(8))
     ok = ~np.isnan(ours).any(axis=1)
@@ -153,6 +157,8 @@ def _bump_material(obj, height: str, strength: float, distance: float, invert: b
     """Principled BSDF whose Normal is a Bump of a procedural height: Noise (generated
     coordinates), a Wave on UV, or a Wave on object coordinates."""
     mat = bpy.data.materials.new("Bumped")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     bsdf = nt.nodes.get("Principled BSDF")
     bump = nt.nodes.new("ShaderNodeBump")

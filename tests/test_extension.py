@@ -69,7 +69,8 @@ def test_zip_leaves_out_tests_bench_docs_and_venv(built_zip):
     for tag in ("cp311", "cp313"):
         for plat in ("manylinux", "win_amd64", "macosx_11_0_arm64", "macosx_10_15_x86_64"):
             assert any(tag in n and plat in n for n in wheels), (tag, plat)
-    for excluded in ("tests/", "bench/", "docs/", ".venv/", ".git/", "Makefile"):
+    for excluded in ("tests/", "bench/", "docs/", ".venv/", ".venvs/", "matrix/", ".git/",
+                     "Makefile"):
         assert not any(n.startswith(excluded) for n in names), excluded
 
 

@@ -32,6 +32,8 @@ def _build_scene():
     sc = bpy.context.scene
     obj = oracle.add_plane(2.0, name="Plane")
     mat = bpy.data.materials.new("Gloss")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
@@ -276,6 +278,8 @@ def test_preview_drivers_pick_the_view_under_the_camera(scene):
     sc = bpy.context.scene
     obj = oracle.add_plane(2.0)
     original = bpy.data.materials.new("Original")
+    if original.node_tree is None:  # Blender < 5.0 starts without nodes
+        original.use_nodes = True
     obj.data.materials.append(original)
     bpy.ops.object.camera_add(location=(0.3, -2.0, 1.5), rotation=(0.9, 0.0, 0.1))
     sc.camera = bpy.context.active_object

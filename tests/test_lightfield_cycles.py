@@ -21,6 +21,8 @@ def _scene(make_material, grid_n=3, baseline=0.3):
     sc = bpy.context.scene
     obj = oracle.add_plane(2.0)
     mat = bpy.data.materials.new("LF")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")

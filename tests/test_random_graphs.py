@@ -49,6 +49,8 @@ def _material(obj, draw, exclude: frozenset = frozenset()):
         obj.data.materials.clear()
         bpy.data.materials.remove(m)
     mat = bpy.data.materials.new("Random")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
@@ -206,6 +208,8 @@ def test_principled_emission_cutoff_matches_cycles(plane, colour, strength, emit
     for _m in list(plane.data.materials):
         plane.data.materials.clear()
     mat = bpy.data.materials.new("PrincipledCutoff")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")

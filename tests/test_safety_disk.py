@@ -176,6 +176,8 @@ PBR_SCRIPT = textwrap.dedent("""
     oracle.reset_scene()
     obj = oracle.add_plane()
     mat = bpy.data.materials.new("P")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     bsdf = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled")
     uv = nt.nodes.new("ShaderNodeTexCoord")
