@@ -134,6 +134,10 @@ def version_gap(bl_idname: str, props: dict, version: tuple) -> str | None:
         return (f"Blender {'.'.join(map(str, version[:2]))}'s Voronoi hashes 2D-4D cells with "
                 "Jenkins lookup3, Affine Bake models the PCG hash of Blender 5.0 and later; "
                 "bake this material in Blender 5.0+ or use 1D Voronoi")
+    if bl_idname == "ShaderNodeWavelength" and tuple(version) < (5, 0, 0):
+        return (f"Blender {'.'.join(map(str, version[:2]))}'s Wavelength uses another XYZ to "
+                "RGB matrix and range handling than Blender 5.0's, which Affine Bake models; "
+                "bake this material in Blender 5.0+")
     return None
 
 

@@ -440,12 +440,34 @@ def test_rgb_to_bw(shape: str):
 @pytest.mark.parametrize("sweep", [(250.0, 560.0), (4.0, 377.0), (12.0, 600.0)])
 def test_wavelength(sweep: tuple[float, float], shape: str):
     """Visible range and beyond, the 375 nm table start, and a narrow slice."""
+    if bpy.app.version < (5, 0, 0):
+        pytest.skip("Wavelength is refused before Blender 5.0 (test_wavelength_refused)")
     case = Case(shape)
     x, _, _ = case.xyz(case.sweep((sweep[0], 1.0, 1.0), (sweep[1], 0.0, 0.0)))
     n = case.node("ShaderNodeWavelength")
     case.link(x, n.inputs["Wavelength"])
     case.emit(n.outputs["Color"])
     evaluate_case(case, f"wavelength/{sweep}/{shape}")
+
+
+def test_wavelength_refused_before_blender_5():
+    """Cycles 4.x's Wavelength differs from 5.0's (R -1.7e-4, B +2.4e-4 relative inside
+    the visible range, other values beyond it): refused there, naming the node."""
+    from affine_bake.shader_nodes import translate
+    from affine_bake.shader_nodes.errors import UnsupportedNodeError
+
+    case = Case("plane")
+    n = case.node("ShaderNodeWavelength")
+    n.name = "Spectrum"
+    case.emit(n.outputs["Color"])
+    mat = case.obj.active_material
+    if bpy.app.version < (5, 0, 0):
+        with pytest.raises(UnsupportedNodeError, match="'Spectrum'.*Wavelength"):
+            translate.translate(mat)
+    else:
+        assert "Spectrum" in translate.translate(mat).nodes
+    assert translate.version_gap("ShaderNodeWavelength", {}, (4, 5, 0))
+    assert translate.version_gap("ShaderNodeWavelength", {}, (5, 0, 0)) is None
 
 
 @pytest.mark.parametrize("shape", SHAPES)
