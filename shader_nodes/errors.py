@@ -12,6 +12,11 @@ class UnsupportedNodeError(BakeInputError):
     """A node type that Affine Bake has no function for."""
 
 
+class UnsupportedVersionError(UnsupportedNodeError):
+    """Supported nodes whose maths in the running Blender differ from what Affine Bake
+    models (docs/versions.md), and no other unsupported node."""
+
+
 class UnsupportedOptionError(BakeInputError):
     """A node setting (or socket use) that Affine Bake does not implement.
 

@@ -22,7 +22,7 @@ import bpy
 import numpy as np
 
 from . import evaluate, ir, mesh, registry
-from .errors import BakeInputError, TargetError, UnsupportedNodeError
+from .errors import BakeInputError, TargetError, UnsupportedNodeError, UnsupportedVersionError
 from .nodes import load_all
 
 TARGET_NODE = "affine_bake:Target"
@@ -148,6 +148,7 @@ class _Translator:
         self.material = material
         self.graph = ir.Graph(material=material.name)
         self.unsupported: list[str] = []
+        self.version_gaps = 0
         self._converts: dict[tuple, str] = {}
 
     def run(self, target: str) -> None:
@@ -162,7 +163,8 @@ class _Translator:
         self.graph.add(sink)
         self.graph.target = ir.Link(TARGET_NODE, "Value")
         if self.unsupported:
-            raise UnsupportedNodeError(
+            only_gaps = self.version_gaps == len(self.unsupported)
+            raise (UnsupportedVersionError if only_gaps else UnsupportedNodeError)(
                 f"material {self.material.name!r} uses node(s) Affine Bake cannot evaluate: "
                 + "; ".join(self.unsupported)
                 + ". Replace them, or bake that part with Cycles and feed it in as an image."
@@ -262,6 +264,7 @@ class _Translator:
         elif gap := version_gap(node.bl_idname, props, bpy.app.version):
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}: {gap}")
+            self.version_gaps += 1
         irn = ir.Node(name, node.bl_idname, props=props, label=node.label,
                       output_types={s.identifier: s.type for s in node.outputs})
         self.graph.add(irn)  # before recursion: a cycle cannot loop forever
