@@ -202,4 +202,11 @@ def test_hundred_thousand_triangles():
     assert dt < 30 and peak < 300, (dt, peak)
     pts = su.dense_points(blo, bhi, 5)
     dense = su.sample(s, pts)
-    assert np.all((dense >= lo[:, None]) & (dense <= hi[:, None]))
+    # Blender 4.x's grid primitive sums its UV steps in float32 and ends at 0.99999774:
+    # samples at u or v = 1 are then off the surface (NaN), and only those may be
+    uv_max = np.array([d.uv[:] for d in obj.data.uv_layers.active.data]).max(axis=0)
+    off_surface = (pts > uv_max).any(axis=-1)
+    assert not np.isnan(dense[~off_surface]).any()
+    dense, lo, hi = dense[~off_surface], np.broadcast_to(lo[:, None], dense.shape)[~off_surface], \
+        np.broadcast_to(hi[:, None], dense.shape)[~off_surface]
+    assert np.all((dense >= lo) & (dense <= hi))
