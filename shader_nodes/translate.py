@@ -141,6 +141,19 @@ def version_gap(bl_idname: str, props: dict, version: tuple) -> str | None:
     return None
 
 
+def version_props(node: Any, version: tuple) -> dict[str, Any]:
+    """Settings that tell a node function which Blender's maths to follow."""
+    if node.bl_idname == "ShaderNodeBlackbody" and tuple(version) >= BLACKBODY_KERNEL_MATRIX:
+        temperature = next(s for s in node.inputs if s.identifier == "Temperature")
+        return {"kernel_rec709_to_rgb": any(_live(lk) for lk in temperature.links)}
+    return {}
+
+
+# Blender from which the Blackbody kernel applies rec709_to_rgb (measured: 5.1.2 and 5.2.4
+# do, 5.0.1 and 4.5 do not)
+BLACKBODY_KERNEL_MATRIX = (5, 1, 0)
+
+
 class _Translator:
     """One translation: walks from the target socket upstream, adding nodes as reached."""
 
@@ -265,6 +278,7 @@ class _Translator:
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}: {gap}")
             self.version_gaps += 1
+        props.update(version_props(node, bpy.app.version))
         irn = ir.Node(name, node.bl_idname, props=props, label=node.label,
                       output_types={s.identifier: s.type for s in node.outputs})
         self.graph.add(irn)  # before recursion: a cycle cannot loop forever

@@ -482,6 +482,17 @@ def test_blackbody(sweep: tuple[float, float], shape: str):
     evaluate_case(case, f"blackbody/{sweep}/{shape}")
 
 
+@pytest.mark.parametrize("temperature", [1500.0, 6500.0])
+def test_blackbody_constant_temperature(temperature: float):
+    """A constant Temperature is folded by Cycles' compiler without the 5.2 kernel's
+    rec709_to_rgb: points and bounds follow the folded value in every version."""
+    case = Case("plane")
+    n = case.node("ShaderNodeBlackbody")
+    n.inputs["Temperature"].default_value = temperature
+    case.emit(n.outputs["Color"])
+    evaluate_case(case, f"blackbody/constant {temperature}")
+
+
 # --------------------------------------------------------------------------- AA vs IA
 def _chain_sin_product(case: Case):
     """sin(a · b) + exp(y / 3) · x: products, a transcendental, correlated inputs."""
