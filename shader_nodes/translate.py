@@ -310,19 +310,30 @@ class _Translator:
         return _Source(ir.Link(name, output), None, "VECTOR")
 
 
+# Blender from which Cycles reads a NaN socket value as 0 (measured on a Math input:
+# 5.2.4 bakes u + NaN as u; 5.1.2 and 5.0.1 give NaN, baked as 0)
+NAN_DEFAULT_IS_ZERO = (5, 2, 0)
+
+
 def _default_value(socket: Any) -> Any:
     """A socket's own value as plain data (vectors as 3 floats, colours as 4)."""
     if socket.type not in _NUMERIC_SOCKETS or not hasattr(socket, "default_value"):
         return None
     value = socket.default_value
-    if socket.type == "VECTOR":
-        v = list(value)[:3]
-        return [float(x) for x in v] + [0.0] * (3 - len(v))
-    if socket.type == "RGBA":
-        return [float(x) for x in value]
     if socket.type in ("INT", "BOOLEAN"):
         return int(value)
-    return float(value)
+    nan_to = 0.0 if tuple(bpy.app.version) >= NAN_DEFAULT_IS_ZERO else None
+
+    def f(x) -> float:
+        x = float(x)
+        return nan_to if nan_to is not None and x != x else x
+
+    if socket.type == "VECTOR":
+        v = list(value)[:3]
+        return [f(x) for x in v] + [0.0] * (3 - len(v))
+    if socket.type == "RGBA":
+        return [f(x) for x in value]
+    return f(value)
 
 
 def _default_source(socket: Any) -> _Source | None:

@@ -143,6 +143,14 @@ def test_nan_default_refused_or_matched():
     obj = su.fresh_plane()
     su.emit_material(obj, _plus_default(float("nan")))
     cycles = oracle.bake_emit(obj, resolution=4)
+    if bpy.app.version >= (5, 2, 0):  # Cycles 5.2 reads the NaN value as 0: u + 0
+        import cycles_check
+
+        u = oracle.bake_sample_uvs(4)[:, 0].reshape(4, 4)
+        assert np.allclose(cycles[..., 0], u, atol=1e-6)
+        ours, cyc, covered = cycles_check.point_errors(obj, resolution=4)
+        assert np.abs(ours - cyc)[covered].max() < 1e-6
+        return
     assert np.all(cycles == 0.0)  # Cycles' answer: the sample is discarded
     try:
         s = su.sampler(obj)
