@@ -146,8 +146,16 @@ def version_props(node: Any, version: tuple) -> dict[str, Any]:
     if node.bl_idname == "ShaderNodeBlackbody" and tuple(version) >= BLACKBODY_KERNEL_MATRIX:
         temperature = next(s for s in node.inputs if s.identifier == "Temperature")
         return {"kernel_rec709_to_rgb": any(_live(lk) for lk in temperature.links)}
+    if node.bl_idname == "ShaderNodeBsdfPrincipled" and tuple(version) >= PRINCIPLED_NO_CUTOFF:
+        return {"constant_emission_kept": True}
     return {}
 
+
+# Blender from which a Principled BSDF's emission is compiled when Emission Color and
+# Strength are both constant, whatever their values (measured: 5.2.4 emits 1e-9 x 1e6 and
+# (-1, -0.5, -1) x 2, yet still drops (-1, -1, -1) x a linked strength; 5.1.2 and older
+# skip each constant at most CLOSURE_WEIGHT_CUTOFF)
+PRINCIPLED_NO_CUTOFF = (5, 2, 0)
 
 # Blender from which the Blackbody kernel applies rec709_to_rgb (measured: 5.1.2 and 5.2.4
 # do, 5.0.1 and 4.5 do not)

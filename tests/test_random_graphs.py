@@ -194,6 +194,7 @@ def _varying_strength(nt):
     (_principled_emission((0.5, -1.0, 1.7)), 2.0, True),  # largest component > cutoff
     (_principled_emission((1.0, 1.0, 1.0)), -1.0, False),  # constant strength <= cutoff
     (_principled_emission((4e-6, 4e-6, 4e-6)), 4.0, False),  # each tested, not the product
+    (_principled_emission((1e-9, 1e-9, 1e-9)), 1e6, False),  # 5.2: kept, 1e-3 emitted
     (_varying_colour, 1.0, True),  # linked: emitted even where negative
     (_principled_emission((-1.0, -1.0, -1.0)), _varying_strength, False),
     (_principled_emission((1.0, 0.5, 0.2)), _varying_strength, True),
@@ -223,7 +224,10 @@ def test_principled_emission_cutoff_matches_cycles(plane, colour, strength, emit
     plane.data.materials.append(mat)
     ours, cycles, covered = cycles_check.point_errors(plane, resolution=4)
     assert np.abs(ours - cycles)[covered].max() < 1e-5
-    assert bool(np.abs(cycles[covered]).max() > 0) == emits
+    # Blender 5.2 keeps an emission whose colour and strength are both constant
+    both_constant = not callable(strength) and colour is not _varying_colour
+    kept = bpy.app.version >= (5, 2, 0) and both_constant
+    assert bool(np.abs(cycles[covered]).max() > 0) == (emits or kept)
     for m in su.METHODS:
         bad, _ = su.cycles_violations(plane, m, regions=4, per_region=2)
         assert bad == 0, m

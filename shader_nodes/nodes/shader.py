@@ -126,10 +126,14 @@ def _gate(ar: Any, emission: tuple, value: Any, on_max: bool) -> tuple:
 
 
 def _emission_compiled(ar: Any, nd: Any, emission: tuple, inp: dict) -> tuple:
-    """Principled's emission as Cycles compiles it (has_surface_emission)."""
+    """Principled's emission as Cycles compiles it (has_surface_emission). Blender 5.2
+    (props "constant_emission_kept", set by the translator) keeps an emission whose Color
+    and Strength are both constant, whatever their values; one constant still gates."""
     const = nd.props.get("cycles_constant")
     if const is None:  # a node not compiled by compile_graph: unlinked inputs only
         const = [i for i in EMISSION_INPUTS if not isinstance(nd.inputs.get(i), ir.Link)]
+    if nd.props.get("constant_emission_kept") and len(const) == len(EMISSION_INPUTS):
+        return emission
     if "Emission Color" in const:
         emission = _gate(ar, emission, inp["Emission Color"], True)
     if "Emission Strength" in const:
