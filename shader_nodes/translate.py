@@ -124,11 +124,13 @@ def _target_socket(material: Any, target: str) -> Any:
     return candidates[0]
 
 
-def version_gap(bl_idname: str, props: dict, version: tuple) -> str | None:
+def version_gap(bl_idname: str, props: dict, version: tuple,
+                linked: frozenset = frozenset()) -> str | None:
     """Why a supported node does not match Cycles of Blender `version` (None if it does).
 
     The node maths follow Cycles 5.x; where an older Cycles computes a node differently and
-    that difference is not modelled, the bake refuses (docs/versions.md lists them)."""
+    that difference is not modelled, the bake refuses (docs/versions.md lists them).
+    `linked`: identifiers of the node's linked inputs."""
     if (bl_idname == "ShaderNodeTexVoronoi" and tuple(version) < (5, 0, 0)
             and props.get("voronoi_dimensions", "3D") != "1D"):
         return (f"Blender {'.'.join(map(str, version[:2]))}'s Voronoi hashes 2D-4D cells with "
@@ -138,6 +140,11 @@ def version_gap(bl_idname: str, props: dict, version: tuple) -> str | None:
         return (f"Blender {'.'.join(map(str, version[:2]))}'s Wavelength uses another XYZ to "
                 "RGB matrix and range handling than Blender 5.0's, which Affine Bake models; "
                 "bake this material in Blender 5.0+")
+    if (bl_idname == "ShaderNodeBlackbody" and tuple(version) < (5, 0, 0)
+            and "Temperature" not in linked):
+        return (f"Blender {'.'.join(map(str, version[:2]))} folds a constant Blackbody "
+                "Temperature to a colour up to 6e-6 off the one Affine Bake models; link "
+                "the Temperature (e.g. from a Value node) or bake in Blender 5.0+")
     return None
 
 
@@ -282,7 +289,8 @@ class _Translator:
         if node.bl_idname not in registry.NODE_FUNCTIONS:
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}")
-        elif gap := version_gap(node.bl_idname, props, bpy.app.version):
+        elif gap := version_gap(node.bl_idname, props, bpy.app.version, frozenset(
+                s.identifier for s in node.inputs if any(_live(lk) for lk in s.links))):
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}: {gap}")
             self.version_gaps += 1

@@ -468,6 +468,17 @@ def test_wavelength_refused_before_blender_5():
         assert "Spectrum" in translate.translate(mat).nodes
     assert translate.version_gap("ShaderNodeWavelength", {}, (4, 5, 0))
     assert translate.version_gap("ShaderNodeWavelength", {}, (5, 0, 0)) is None
+    case = Case("plane")
+    n = case.node("ShaderNodeBlackbody")
+    n.name = "Glow"
+    case.emit(n.outputs["Color"])
+    if bpy.app.version < (5, 0, 0):
+        with pytest.raises(UnsupportedNodeError, match="'Glow'.*constant Blackbody"):
+            translate.translate(case.obj.active_material)
+    assert "constant" in translate.version_gap("ShaderNodeBlackbody", {}, (4, 5, 0))
+    assert translate.version_gap("ShaderNodeBlackbody", {}, (4, 5, 0),
+                                 frozenset({"Temperature"})) is None
+    assert translate.version_gap("ShaderNodeBlackbody", {}, (5, 0, 0)) is None
 
 
 @pytest.mark.parametrize("shape", SHAPES)
@@ -484,8 +495,9 @@ def test_blackbody(sweep: tuple[float, float], shape: str):
 
 @pytest.mark.parametrize("temperature", [1500.0, 6500.0])
 def test_blackbody_constant_temperature(temperature: float):
-    """A constant Temperature is folded by Cycles' compiler without the 5.2 kernel's
-    rec709_to_rgb: points and bounds follow the folded value in every version."""
+    """A constant Temperature is folded by Cycles' compiler without the 5.1+ kernel's
+    rec709_to_rgb: points and bounds follow the folded value from Blender 5.0 (4.x folds
+    it 6e-6 off and is refused: reported as skipped)."""
     case = Case("plane")
     n = case.node("ShaderNodeBlackbody")
     n.inputs["Temperature"].default_value = temperature
