@@ -150,7 +150,8 @@ def version_gap(bl_idname: str, props: dict, version: tuple,
 
 def version_props(node: Any, version: tuple) -> dict[str, Any]:
     """Settings that tell a node function which Blender's maths to follow."""
-    if node.bl_idname == "ShaderNodeBlackbody" and tuple(version) >= BLACKBODY_KERNEL_MATRIX:
+    if (node.bl_idname == "ShaderNodeBlackbody"
+            and BLACKBODY_KERNEL_MATRIX[0] <= tuple(version) < BLACKBODY_KERNEL_MATRIX[1]):
         temperature = next(s for s in node.inputs if s.identifier == "Temperature")
         return {"kernel_rec709_to_rgb": any(_live(lk) for lk in temperature.links)}
     if node.bl_idname == "ShaderNodeBsdfPrincipled" and tuple(version) >= PRINCIPLED_NO_CUTOFF:
@@ -164,9 +165,9 @@ def version_props(node: Any, version: tuple) -> dict[str, Any]:
 # skip each constant at most CLOSURE_WEIGHT_CUTOFF)
 PRINCIPLED_NO_CUTOFF = (5, 2, 0)
 
-# Blender from which the Blackbody kernel applies rec709_to_rgb (measured: 5.1.2 and 5.2.4
-# do, 5.0.1 and 4.5 do not)
-BLACKBODY_KERNEL_MATRIX = (5, 1, 0)
+# Blenders whose Blackbody kernel applies rec709_to_rgb, [from, to) (measured: 5.1.2 and
+# 5.2.4 do; 4.5, 5.0.1 and 5.3.1 do not)
+BLACKBODY_KERNEL_MATRIX = ((5, 1, 0), (5, 3, 0))
 
 
 class _Translator:

@@ -409,7 +409,7 @@ CYCLES_XYZ_TO_REC709 = np.array([[3.2404542, -1.5371385, -0.4985314],
 """Cycles' built-in XYZ -> Rec.709 matrix (scene/shader.cpp), not quite the config's."""
 
 KERNEL_REC709_TO_RGB = XYZ_TO_RGB @ np.linalg.inv(CYCLES_XYZ_TO_REC709)
-"""rec709_to_rgb as the Blackbody kernel of Blender 5.1+ applies it: near-diagonal (R
+"""rec709_to_rgb as the Blackbody kernel of Blender 5.1 and 5.2 applies it: near-diagonal (R
 +1.59e-4, G -2.3e-5, B -2.40e-4; measured on a linked Temperature in 5.1.2: +1.57e-4,
 -2.38e-5, -2.40e-4); a constant Temperature is folded at compile time without it."""
 
@@ -417,7 +417,7 @@ KERNEL_REC709_TO_RGB = XYZ_TO_RGB @ np.linalg.inv(CYCLES_XYZ_TO_REC709)
 @node("ShaderNodeBlackbody")
 def blackbody_node(ar, node, inp: dict[str, Any], ctx) -> dict[str, Any]:
     """Color = max(blackbody fit at Temperature, 0); rec709_to_rgb is the identity except
-    in the kernels of Blender 5.1+ (``kernel_rec709_to_rgb``, set by the translator for a
+    in the kernels of Blender 5.1 and 5.2 (``kernel_rec709_to_rgb``, set by the translator for a
     linked Temperature): points follow the kernel, bounds join both in case Cycles folded
     the input to a constant."""
     folded = tuple(ar.max(c, 0.0) for c in blackbody_rec709(ar, inp["Temperature"]))
