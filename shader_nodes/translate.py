@@ -22,7 +22,7 @@ import bpy
 import numpy as np
 
 from . import ir, mesh, registry
-from .errors import BakeInputError, TargetError, UnsupportedNodeError
+from .errors import BakeInputError, TargetError, UnsupportedNodeError, UnsupportedVersionError
 from .nodes import load_all
 from .values import CONVERT, TARGET, convert_constant
 
@@ -125,6 +125,52 @@ def _target_socket(material: Any, target: str) -> Any:
     return candidates[0]
 
 
+def version_gap(bl_idname: str, props: dict, version: tuple,
+                linked: frozenset = frozenset()) -> str | None:
+    """Why a supported node does not match Cycles of Blender `version` (None if it does).
+
+    The node maths follow Cycles 5.x; where an older Cycles computes a node differently and
+    that difference is not modelled, the bake refuses (docs/versions.md lists them).
+    `linked`: identifiers of the node's linked inputs."""
+    if (bl_idname == "ShaderNodeTexVoronoi" and tuple(version) < (5, 0, 0)
+            and props.get("voronoi_dimensions", "3D") != "1D"):
+        return (f"Blender {'.'.join(map(str, version[:2]))}'s Voronoi hashes 2D-4D cells with "
+                "Jenkins lookup3, Affine Bake models the PCG hash of Blender 5.0 and later; "
+                "bake this material in Blender 5.0+ or use 1D Voronoi")
+    if bl_idname == "ShaderNodeWavelength" and tuple(version) < (5, 0, 0):
+        return (f"Blender {'.'.join(map(str, version[:2]))}'s Wavelength uses another XYZ to "
+                "RGB matrix and range handling than Blender 5.0's, which Affine Bake models; "
+                "bake this material in Blender 5.0+")
+    if (bl_idname == "ShaderNodeBlackbody" and tuple(version) < (5, 0, 0)
+            and "Temperature" not in linked):
+        return (f"Blender {'.'.join(map(str, version[:2]))} folds a constant Blackbody "
+                "Temperature to a colour up to 6e-6 off the one Affine Bake models; link "
+                "the Temperature (e.g. from a Value node) or bake in Blender 5.0+")
+    return None
+
+
+def version_props(node: Any, version: tuple) -> dict[str, Any]:
+    """Settings that tell a node function which Blender's maths to follow."""
+    if (node.bl_idname == "ShaderNodeBlackbody"
+            and BLACKBODY_KERNEL_MATRIX[0] <= tuple(version) < BLACKBODY_KERNEL_MATRIX[1]):
+        temperature = next(s for s in node.inputs if s.identifier == "Temperature")
+        return {"kernel_rec709_to_rgb": any(_live(lk) for lk in temperature.links)}
+    if node.bl_idname == "ShaderNodeBsdfPrincipled" and tuple(version) >= PRINCIPLED_NO_CUTOFF:
+        return {"constant_emission_kept": True}
+    return {}
+
+
+# Blender from which a Principled BSDF's emission is compiled when Emission Color and
+# Strength are both constant, whatever their values (measured: 5.2.4 emits 1e-9 x 1e6 and
+# (-1, -0.5, -1) x 2, yet still drops (-1, -1, -1) x a linked strength; 5.1.2 and older
+# skip each constant at most CLOSURE_WEIGHT_CUTOFF)
+PRINCIPLED_NO_CUTOFF = (5, 2, 0)
+
+# Blenders whose Blackbody kernel applies rec709_to_rgb, [from, to) (measured: 5.1.2 and
+# 5.2.4 do; 4.5, 5.0.1 and 5.3.1 do not)
+BLACKBODY_KERNEL_MATRIX = ((5, 1, 0), (5, 3, 0))
+
+
 class _Translator:
     """One translation: walks from the target socket upstream, adding nodes as reached."""
 
@@ -132,6 +178,7 @@ class _Translator:
         self.material = material
         self.graph = ir.Graph(material=material.name)
         self.unsupported: list[str] = []
+        self.version_gaps = 0
         self._converts: dict[tuple, str] = {}
 
     def run(self, target: str) -> None:
@@ -146,7 +193,8 @@ class _Translator:
         self.graph.add(sink)
         self.graph.target = ir.Link(TARGET_NODE, "Value")
         if self.unsupported:
-            raise UnsupportedNodeError(
+            only_gaps = self.version_gaps == len(self.unsupported)
+            raise (UnsupportedVersionError if only_gaps else UnsupportedNodeError)(
                 f"material {self.material.name!r} uses node(s) Affine Bake cannot evaluate: "
                 + "; ".join(self.unsupported)
                 + ". Replace them, or bake that part with Cycles and feed it in as an image."
@@ -239,10 +287,17 @@ class _Translator:
         name = scope.prefix + node.name
         if name in self.graph.nodes:
             return name
+        props = extract_props(node)
         if node.bl_idname not in registry.NODE_FUNCTIONS:
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}")
-        irn = ir.Node(name, node.bl_idname, props=extract_props(node), label=node.label,
+        elif gap := version_gap(node.bl_idname, props, bpy.app.version, frozenset(
+                s.identifier for s in node.inputs if any(_live(lk) for lk in s.links))):
+            where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
+            self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}: {gap}")
+            self.version_gaps += 1
+        props.update(version_props(node, bpy.app.version))
+        irn = ir.Node(name, node.bl_idname, props=props, label=node.label,
                       output_types={s.identifier: s.type for s in node.outputs})
         self.graph.add(irn)  # before recursion: a cycle cannot loop forever
         for sock in node.inputs:
@@ -273,19 +328,30 @@ class _Translator:
         return _Source(ir.Link(name, output), None, "VECTOR")
 
 
+# Blender from which Cycles reads a NaN socket value as 0 (measured on a Math input:
+# 5.2.4 bakes u + NaN as u; 5.1.2 and 5.0.1 give NaN, baked as 0)
+NAN_DEFAULT_IS_ZERO = (5, 2, 0)
+
+
 def _default_value(socket: Any) -> Any:
     """A socket's own value as plain data (vectors as 3 floats, colours as 4)."""
     if socket.type not in _NUMERIC_SOCKETS or not hasattr(socket, "default_value"):
         return None
     value = socket.default_value
-    if socket.type == "VECTOR":
-        v = list(value)[:3]
-        return [float(x) for x in v] + [0.0] * (3 - len(v))
-    if socket.type == "RGBA":
-        return [float(x) for x in value]
     if socket.type in ("INT", "BOOLEAN"):
         return int(value)
-    return float(value)
+    nan_to = 0.0 if tuple(bpy.app.version) >= NAN_DEFAULT_IS_ZERO else None
+
+    def f(x) -> float:
+        x = float(x)
+        return nan_to if nan_to is not None and x != x else x
+
+    if socket.type == "VECTOR":
+        v = list(value)[:3]
+        return [f(x) for x in v] + [0.0] * (3 - len(v))
+    if socket.type == "RGBA":
+        return [f(x) for x in value]
+    return f(value)
 
 
 def _default_source(socket: Any) -> _Source | None:

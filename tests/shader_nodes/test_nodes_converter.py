@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 
+import bpy
 import numpy as np
 import pytest
 
@@ -242,6 +243,8 @@ VECTOR_OPERATIONS = ["ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "C
                      "DISTANCE", "LENGTH", "SCALE", "NORMALIZE", "ABSOLUTE", "POWER", "SIGN",
                      "MINIMUM", "MAXIMUM", "FLOOR", "CEIL", "FRACTION", "MODULO", "WRAP",
                      "SNAP", "SINE", "COSINE", "TANGENT"]
+if bpy.app.version >= (5, 1, 0):  # Vector Math Round arrived in Blender 5.1
+    VECTOR_OPERATIONS.append("ROUND")
 VALUE_OUTPUT = {"DOT_PRODUCT", "DISTANCE", "LENGTH"}
 VECTOR_SWEEPS: dict[str, tuple] = {
     "POWER": (((1.5, 1.2, 1.0), (0.6, 0.4, 0.5)), ((1.5, 2.0, 1.0), (0.0, 1.0, 2.0))),
@@ -437,12 +440,45 @@ def test_rgb_to_bw(shape: str):
 @pytest.mark.parametrize("sweep", [(250.0, 560.0), (4.0, 377.0), (12.0, 600.0)])
 def test_wavelength(sweep: tuple[float, float], shape: str):
     """Visible range and beyond, the 375 nm table start, and a narrow slice."""
+    if bpy.app.version < (5, 0, 0):
+        pytest.skip("Wavelength is refused before Blender 5.0 (test_wavelength_refused)")
     case = Case(shape)
     x, _, _ = case.xyz(case.sweep((sweep[0], 1.0, 1.0), (sweep[1], 0.0, 0.0)))
     n = case.node("ShaderNodeWavelength")
     case.link(x, n.inputs["Wavelength"])
     case.emit(n.outputs["Color"])
     evaluate_case(case, f"wavelength/{sweep}/{shape}")
+
+
+def test_wavelength_refused_before_blender_5():
+    """Cycles 4.x's Wavelength differs from 5.0's (R -1.7e-4, B +2.4e-4 relative inside
+    the visible range, other values beyond it): refused there, naming the node."""
+    from affine_bake.shader_nodes import translate
+    from affine_bake.shader_nodes.errors import UnsupportedNodeError
+
+    case = Case("plane")
+    n = case.node("ShaderNodeWavelength")
+    n.name = "Spectrum"
+    case.emit(n.outputs["Color"])
+    mat = case.obj.active_material
+    if bpy.app.version < (5, 0, 0):
+        with pytest.raises(UnsupportedNodeError, match="'Spectrum'.*Wavelength"):
+            translate.translate(mat)
+    else:
+        assert "Spectrum" in translate.translate(mat).nodes
+    assert translate.version_gap("ShaderNodeWavelength", {}, (4, 5, 0))
+    assert translate.version_gap("ShaderNodeWavelength", {}, (5, 0, 0)) is None
+    case = Case("plane")
+    n = case.node("ShaderNodeBlackbody")
+    n.name = "Glow"
+    case.emit(n.outputs["Color"])
+    if bpy.app.version < (5, 0, 0):
+        with pytest.raises(UnsupportedNodeError, match="'Glow'.*constant Blackbody"):
+            translate.translate(case.obj.active_material)
+    assert "constant" in translate.version_gap("ShaderNodeBlackbody", {}, (4, 5, 0))
+    assert translate.version_gap("ShaderNodeBlackbody", {}, (4, 5, 0),
+                                 frozenset({"Temperature"})) is None
+    assert translate.version_gap("ShaderNodeBlackbody", {}, (5, 0, 0)) is None
 
 
 @pytest.mark.parametrize("shape", SHAPES)
@@ -455,6 +491,18 @@ def test_blackbody(sweep: tuple[float, float], shape: str):
     case.link(x, n.inputs["Temperature"])
     case.emit(n.outputs["Color"])
     evaluate_case(case, f"blackbody/{sweep}/{shape}")
+
+
+@pytest.mark.parametrize("temperature", [1500.0, 6500.0])
+def test_blackbody_constant_temperature(temperature: float):
+    """A constant Temperature is folded by Cycles' compiler without the 5.1+ kernel's
+    rec709_to_rgb: points and bounds follow the folded value from Blender 5.0 (4.x folds
+    it 6e-6 off and is refused: reported as skipped)."""
+    case = Case("plane")
+    n = case.node("ShaderNodeBlackbody")
+    n.inputs["Temperature"].default_value = temperature
+    case.emit(n.outputs["Color"])
+    evaluate_case(case, f"blackbody/constant {temperature}")
 
 
 # --------------------------------------------------------------------------- AA vs IA

@@ -48,6 +48,8 @@ def _material(obj, draw, exclude: frozenset = frozenset()):
         obj.data.materials.clear()
         bpy.data.materials.remove(m)
     mat = bpy.data.materials.new("Random")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
@@ -191,6 +193,7 @@ def _varying_strength(nt):
     (_principled_emission((0.5, -1.0, 1.7)), 2.0, True),  # largest component > cutoff
     (_principled_emission((1.0, 1.0, 1.0)), -1.0, False),  # constant strength <= cutoff
     (_principled_emission((4e-6, 4e-6, 4e-6)), 4.0, False),  # each tested, not the product
+    (_principled_emission((1e-9, 1e-9, 1e-9)), 1e6, False),  # 5.2: kept, 1e-3 emitted
     (_varying_colour, 1.0, True),  # linked: emitted even where negative
     (_principled_emission((-1.0, -1.0, -1.0)), _varying_strength, False),
     (_principled_emission((1.0, 0.5, 0.2)), _varying_strength, True),
@@ -205,6 +208,8 @@ def test_principled_emission_cutoff_matches_cycles(plane, colour, strength, emit
     for _m in list(plane.data.materials):
         plane.data.materials.clear()
     mat = bpy.data.materials.new("PrincipledCutoff")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
@@ -218,7 +223,10 @@ def test_principled_emission_cutoff_matches_cycles(plane, colour, strength, emit
     plane.data.materials.append(mat)
     ours, cycles, covered = cycles_check.point_errors(plane, resolution=4)
     assert np.abs(ours - cycles)[covered].max() < 1e-5
-    assert bool(np.abs(cycles[covered]).max() > 0) == emits
+    # Blender 5.2 keeps an emission whose colour and strength are both constant
+    both_constant = not callable(strength) and colour is not _varying_colour
+    kept = bpy.app.version >= (5, 2, 0) and both_constant
+    assert bool(np.abs(cycles[covered]).max() > 0) == (emits or kept)
     for m in su.METHODS:
         bad, _ = su.cycles_violations(plane, m, regions=4, per_region=2)
         assert bad == 0, m
@@ -278,4 +286,6 @@ def test_generator_covers_the_registry():
         assert not bad & set(specs[node_type].enums[prop])
     assert "MINKOWSKI" in specs["ShaderNodeTexVoronoi"].enums["distance"]
     assert len(specs["ShaderNodeMath"].enums["operation"]) == 41
-    assert len(specs["ShaderNodeVectorMath"].enums["operation"]) == 29
+    # Vector Math Round arrived in Blender 5.1
+    assert len(specs["ShaderNodeVectorMath"].enums["operation"]) == (
+        30 if bpy.app.version >= (5, 1, 0) else 29)

@@ -46,6 +46,8 @@ def glossy_plane_scene():
     sc = bpy.context.scene
     obj = oracle.add_plane(2.0, name="Plane")
     mat = bpy.data.materials.new("Gloss")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
@@ -74,6 +76,8 @@ def light_field_scene(make_material, grid_n=3, baseline=0.3):
     sc = bpy.context.scene
     obj = oracle.add_plane(2.0)
     mat = bpy.data.materials.new("LF")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
     nt = mat.node_tree
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
