@@ -3,18 +3,25 @@ PYTHON_311 ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+CORE_VENV := .venv-core
+CORE_STAMP := $(CORE_VENV)/.installed
 OPENEXR := 3.5.3
 WHEEL_PLATFORMS := manylinux_2_28_x86_64 win_amd64 macosx_11_0_arm64
 PIP := $(PY) -m pip --disable-pip-version-check -q
 
-.PHONY: demo test bench bench-quick lint wheels extension venv clean
+.PHONY: demo test test-core bench bench-quick lint wheels extension venv clean
 
 demo: $(STAMP)
 	$(PY) -m affine_bake demo --out demo_out
 
-test: $(STAMP) wheels
+# The bpy tests in .venv, the rest in .venv-core (no bpy): each test runs once.
+test: $(STAMP) wheels test-core
 	$(PY) -m ruff check .
-	$(PY) -m pytest tests
+	$(PY) -m pytest -m bpy tests
+
+# The pure core without bpy: proves the core needs no Blender.
+test-core: $(CORE_STAMP)
+	$(CORE_VENV)/bin/python -m pytest -m "not bpy" tests
 
 bench: $(STAMP)
 	$(PY) bench/run.py
@@ -37,6 +44,13 @@ $(STAMP): pyproject.toml
 	$(PIP) install --no-deps -e .
 	touch $(STAMP)
 
+$(CORE_STAMP): pyproject.toml
+	test -x $(CORE_VENV)/bin/python || $(PYTHON_311) -m venv $(CORE_VENV)
+	$(CORE_VENV)/bin/python -m pip --disable-pip-version-check -q install "numpy<2" \
+	  "OpenEXR==$(OPENEXR)" pillow pytest hypothesis
+	$(CORE_VENV)/bin/python -m pip --disable-pip-version-check -q install --no-deps -e .
+	touch $(CORE_STAMP)
+
 # The OpenEXR wheels the extension bundles (Blender ships numpy, not OpenEXR).
 wheels: $(STAMP)
 	@mkdir -p wheels
@@ -50,4 +64,4 @@ extension: wheels
 	$(PY) -m affine_bake build-extension --out dist
 
 clean:
-	rm -rf $(VENV) wheels dist build demo_out .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(CORE_VENV) wheels dist build demo_out .pytest_cache .ruff_cache

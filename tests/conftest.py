@@ -1,14 +1,57 @@
-"""Shared fixtures: a fresh, empty Blender scene per test that asks for one."""
+"""Shared fixtures, and collection without bpy.
+
+A test file that needs bpy says so with a module-level ``pytestmark`` holding
+``pytest.mark.bpy``. Where bpy cannot be imported, such a file is left uncollected only when
+the run deselects it (``-m "not bpy"``); any other run stops with a usage error, so a broken
+bpy install never turns into skipped tests. Where bpy imports, every file is collected and a
+broken import fails the suite.
+"""
 
 from __future__ import annotations
 
-import pytest
+import ast
+import importlib.util
+from pathlib import Path
 
-from affine_bake.tests.support import oracle
+import pytest
+from _pytest.mark.expression import Expression
+
+BPY_IMPORTABLE = importlib.util.find_spec("bpy") is not None
+
+
+def module_marks(path: Path) -> set[str]:
+    """The marker names in a test file's module-level ``pytestmark`` (read, not imported)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    names: set[str] = set()
+    for stmt in tree.body:
+        if isinstance(stmt, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == "pytestmark" for t in stmt.targets):
+            for node in ast.walk(stmt.value):
+                if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Attribute)
+                        and node.value.attr == "mark"):
+                    names.add(node.attr)
+    return names
+
+
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    if BPY_IMPORTABLE or collection_path.suffix != ".py" or \
+            not collection_path.name.startswith("test_"):
+        return None
+    marks = module_marks(collection_path)
+    if "bpy" not in marks:
+        return None
+    expr = config.getoption("markexpr")
+    if expr and not Expression.compile(expr).evaluate(lambda name, **_: name in marks):
+        return True
+    raise pytest.UsageError(
+        f"{collection_path.name} needs bpy, which cannot be imported here; install it "
+        f"(make venv) or deselect these tests with -m \"not bpy\"")
 
 
 @pytest.fixture
 def scene():
     """An empty factory scene (oracle.reset_scene) before the test."""
+    from affine_bake.tests.support import oracle
+
     oracle.reset_scene()
     yield

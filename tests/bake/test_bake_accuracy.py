@@ -14,6 +14,8 @@ from affine_bake.bake import bake_texture, read_exr
 from affine_bake.shader_nodes.contract import Capabilities
 from affine_bake.tests.support import oracle
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 RES = 32
 K = 8
 TOL = 1.0 / 64

@@ -14,6 +14,8 @@ from affine_bake.shader_nodes.errors import UnsupportedOptionError
 from affine_bake.shader_nodes.nodes import bump
 from affine_bake.tests.support import oracle
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 RES = 16
 POINT_TOL = 2e-5  # measured: <= 6.6e-6 on the sphere, <= 3.4e-7 on the plane
 TARGET = "Principled BSDF:Normal@tangent"

@@ -14,10 +14,10 @@ import time
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.tests.support import stability_cases as sc
+from affine_bake.tests.support import stability_util as su
 
-from affine_bake.tests.support import stability_cases as sc  # noqa: E402
-from affine_bake.tests.support import stability_util as su  # noqa: E402
+pytestmark = pytest.mark.bpy
 
 TIME_LIMIT = 10.0  # s per bounds call of ≤ 256 boxes (measured ≤ 0.25 s)
 
@@ -41,6 +41,7 @@ def test_bounds_hold_dense_samples(case):
         assert meas.methods["aa"].width <= meas.methods["ia"].width * (1 + 1e-9) + 1e-12
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("method", su.METHODS)
 def test_cycles_samples_inside(case, method):
     name, obj, _ = case
@@ -165,6 +166,7 @@ def _brick_squashed_to_zero(nt):
     return t.outputs["Fac"]
 
 
+@pytest.mark.cycles
 def test_brick_zero_width_matches_cycles():
     """Brick width 0 (squash 0): Cycles keeps x = px + offset and bakes mortar (Fac 1);
     found by test_random_graphs (points were 0 from 0 * NaN), fixed in brick.py."""
@@ -183,6 +185,7 @@ def _brick_zero_row_height(nt):
     return t.outputs["Fac"]
 
 
+@pytest.mark.cycles
 def test_brick_zero_row_height_matches_cycles():
     """Row Height 0: Cycles' row is int(floor(py / 0)) = INT_MIN and y = py - 0 · row = py,
     so everything is mortar (Fac 1); points match Cycles and every method's bounds hold
@@ -208,6 +211,7 @@ def _brick_negative(nt):
     return t.outputs["Color"]
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("method", su.METHODS)
 def test_brick_negative_width_and_smooth_bounds(method):
     """Brick Width -1 with Mortar Smooth -1 (Fac 0 everywhere, so the tint shows): a

@@ -13,11 +13,11 @@ import time
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.tests.support import stability_cases as sc
+from affine_bake.tests.support import stability_util as su
+from affine_bake.tests.support.stability_util import texture, uv_vector
 
-from affine_bake.tests.support import stability_cases as sc  # noqa: E402
-from affine_bake.tests.support import stability_util as su  # noqa: E402
-from affine_bake.tests.support.stability_util import texture, uv_vector  # noqa: E402
+pytestmark = pytest.mark.bpy
 
 HIGH = {
     "noise_5000": sc.texture_scaled("ShaderNodeTexNoise", 5000.0, "Color"),
@@ -35,6 +35,7 @@ def _sampler(build):
     return obj, su.sampler(obj)
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("name", sorted(HIGH))
 def test_wide_but_correct(name):
     obj, s = _sampler(HIGH[name])

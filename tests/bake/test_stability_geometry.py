@@ -8,16 +8,17 @@ face of the material; a mesh of 100k triangles samples in bounded time and memor
 
 from __future__ import annotations
 
+import bpy
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.shader_nodes.errors import BakeInputError
+from affine_bake.tests.support import oracle
+from affine_bake.tests.support import stability_cases as sc
+from affine_bake.tests.support import stability_util as su
+from affine_bake.tests.support.stability_util import math, texture, uv_components, uv_vector
 
-from affine_bake.shader_nodes.errors import BakeInputError  # noqa: E402
-from affine_bake.tests.support import oracle  # noqa: E402
-from affine_bake.tests.support import stability_cases as sc  # noqa: E402
-from affine_bake.tests.support import stability_util as su  # noqa: E402
-from affine_bake.tests.support.stability_util import math, texture, uv_components, uv_vector  # noqa: E402
+pytestmark = pytest.mark.bpy
 
 
 def noise_object(nt):
@@ -55,6 +56,7 @@ def test_no_uv_map_refused():
         su.sampler(obj)
 
 
+@pytest.mark.cycles
 def test_overlapping_uvs():
     """Two quads at different places share one UV square: bounds hold both faces' values
     (points and Cycles take the last face)."""
@@ -83,6 +85,7 @@ def test_overlapping_uvs():
     assert bad == 0
 
 
+@pytest.mark.cycles
 def test_degenerate_triangles():
     """A zero-area triangle in 3D (collapsed corner, UV area > 0), a zero-UV-area triangle
     (all corners on one UV point) and a sliver: no NaN, bounds hold the samples and Cycles."""
@@ -123,6 +126,7 @@ def test_uvs_far_outside_unit_square(offset, scale):
         assert np.isnan(lo).all() and np.isnan(hi).all()
 
 
+@pytest.mark.cycles
 def test_ngon_circle():
     """A 32-gon (triangulated as a fan by Blender): bounds and Cycles."""
     oracle.reset_scene()
@@ -139,6 +143,7 @@ def test_ngon_circle():
     assert bad == 0
 
 
+@pytest.mark.cycles
 def test_modifiers_subdivision_and_twist():
     """Subdivision (render level 2) and a Simple Deform twist on a UV sphere: bounds hold
     dense samples and Cycles (which bakes the render-level mesh). A cheap material: each

@@ -13,11 +13,11 @@ import time
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.aa_core import arithmetic
+from affine_bake.tests.support import stability_cases as sc
+from affine_bake.tests.support import stability_util as su
 
-from affine_bake.aa_core import arithmetic  # noqa: E402
-from affine_bake.tests.support import stability_cases as sc  # noqa: E402
-from affine_bake.tests.support import stability_util as su  # noqa: E402
+pytestmark = pytest.mark.bpy
 
 
 def _sampler(build):
@@ -26,6 +26,7 @@ def _sampler(build):
     return obj, su.sampler(obj)
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("kind", ["FBM", "RIDGED_MULTIFRACTAL", "HETERO_TERRAIN"])
 def test_detail_15_noise(kind):
     """16 octaves: conservative, finite, and about 10 ms per box (documented); the test
@@ -42,6 +43,7 @@ def test_detail_15_noise(kind):
     assert bad == 0
 
 
+@pytest.mark.cycles
 def test_fifty_math_nodes():
     """A chain of 50 non-affine Math nodes (92 steps): conservative against dense samples
     and Cycles; AA stays within 10 % of the sampled range while IA is wider."""

@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.tests.support import stability_cases as sc
+from affine_bake.tests.support import stability_util as su
+from affine_bake.tests.support.stability_util import math, uv_components
 
-from affine_bake.tests.support import stability_cases as sc  # noqa: E402
-from affine_bake.tests.support import stability_util as su  # noqa: E402
-from affine_bake.tests.support.stability_util import math, uv_components  # noqa: E402
+pytestmark = pytest.mark.bpy
 
 FLT_MAX = float(np.finfo(np.float32).max)
 
@@ -26,6 +26,7 @@ def _sampler(build):
     return obj, su.sampler(obj)
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("name", sorted(sc.NEAR_WRAP))
 def test_noise_near_precision_wrap(name):
     """Noise at 1e5 and 1e6 (Cycles wraps coordinates with fmod(p, 1e5), +0.5 from 1e6):
@@ -80,6 +81,7 @@ def test_zero_width_boxes_on_jumps(name):
             assert inside.all(), (name, m, w, pts[~inside.all(axis=1)][:3])
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("name", sorted(sc.LARGE_SCALE))
 def test_large_scale_factors(name):
     """Scale 1e6..1e8: far beyond the texel rate; bounds degrade to the full range of the
@@ -128,6 +130,7 @@ def test_inf_default_is_clamped_by_blender():
     assert stored[0] == FLT_MAX and np.isnan(stored[1])
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("build", [_exp100, _times_1e60, _plus_default(float("inf"))],
                          ids=["exp100u", "u*1e60", "u+inf_default"])
 def test_float32_overflow_matches_cycles(build):
@@ -136,6 +139,7 @@ def test_float32_overflow_matches_cycles(build):
     assert bad == 0
 
 
+@pytest.mark.cycles
 def test_nan_default_refused_or_matched():
     from affine_bake.shader_nodes.errors import BakeInputError
     from affine_bake.tests.support import oracle
@@ -168,6 +172,7 @@ def _duplicate_point_curve(nt):
     return c.outputs[0]
 
 
+@pytest.mark.cycles
 def test_nan_curve_table_refused_or_matched():
     from affine_bake.shader_nodes.errors import BakeInputError
     from affine_bake.tests.support import oracle

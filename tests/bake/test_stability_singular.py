@@ -12,12 +12,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.aa_core import arithmetic
+from affine_bake.tests.support import stability_cases as sc
+from affine_bake.tests.support import stability_util as su
+from affine_bake.tests.support.stability_util import math, uv_components
 
-from affine_bake.aa_core import arithmetic  # noqa: E402
-from affine_bake.tests.support import stability_cases as sc  # noqa: E402
-from affine_bake.tests.support import stability_util as su  # noqa: E402
-from affine_bake.tests.support.stability_util import math, uv_components  # noqa: E402
+pytestmark = pytest.mark.bpy
 
 # where each case is singular, in u (all cases use x = 2u - 1 or tan(3.2 u))
 SINGULAR_U = {"tan_pole": np.pi / 2 / 3.2}
@@ -48,6 +48,7 @@ def test_bounds_hold_dense_samples(case):
                 assert not unbounded.any(), f"{name} {m}"
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("method", su.METHODS)
 def test_cycles_samples_inside(case, method):
     name, obj, _ = case
@@ -210,6 +211,7 @@ def _voronoi_zero_lacunarity(dims: str, feature: str, output: str):
     return build
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("dims,feature,output", [("2D", "F1", "Position"),
                                                  ("1D", "SMOOTH_F1", "W")])
 def test_voronoi_zero_lacunarity_matches_cycles(dims, feature, output):

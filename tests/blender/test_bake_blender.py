@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import bpy
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.bake import bake_texture
+from affine_bake.tests.support import oracle
 
-from affine_bake.bake import bake_texture  # noqa: E402
-from affine_bake.tests.support import oracle  # noqa: E402
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
 api = pytest.importorskip("affine_bake.api")
 

@@ -19,6 +19,8 @@ from affine_bake.jobs import texture as jobs
 from affine_bake.jobs.scene import MEMORY_SHARE, available_memory, memory_estimate
 from affine_bake.tests.support import oracle, scenes
 
+pytestmark = pytest.mark.bpy
+
 RES = 32
 
 
@@ -29,6 +31,7 @@ def registered():
     affine_bake.unregister()
 
 
+@pytest.mark.cycles
 def test_job_bakes_files_and_images_matching_cycles(scene, tmp_path):
     obj, mat = scenes.gradient_plane()
     outcome = jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path)).run()

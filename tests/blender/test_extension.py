@@ -13,6 +13,8 @@ import pytest
 
 from affine_bake.cli import extension as commands
 
+pytestmark = pytest.mark.bpy
+
 ROOT = Path(commands.PACKAGE_ROOT)
 
 INSTALL_SCRIPT = textwrap.dedent(
@@ -64,7 +66,7 @@ def test_zip_leaves_out_tests_bench_docs_and_venv(built_zip):
     assert "blender_manifest.toml" in names and "__init__.py" in names
     assert "aa_core/__init__.py" in names
     assert sum(n.startswith("wheels/openexr-") for n in names) == 3
-    for excluded in ("tests/", "bench/", "docs/", ".venv/", ".git/", "Makefile"):
+    for excluded in ("tests/", "bench/", "docs/", ".venv/", ".venv-core/", ".git/", "Makefile"):
         assert not any(n.startswith(excluded) for n in names), excluded
 
 

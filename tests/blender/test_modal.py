@@ -25,6 +25,8 @@ from affine_bake.operators.bake_texture import AFFINE_BAKE_OT_bake_texture
 from affine_bake.operators.preview import AFFINE_BAKE_OT_preview
 from affine_bake.tests.support import oracle, scenes
 
+pytestmark = pytest.mark.bpy
+
 LF_TOL = 1e-3
 
 SEEDS = (0, 5, 7, 9, 11)  # cancels early, mid-refinement, mid-render and while writing

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import bpy
+import pytest
 
 import affine_bake
+
+pytestmark = pytest.mark.bpy
 
 OPERATORS = ("bake_texture", "preview")
 PANELS = ("VIEW3D_PT_affine_bake", "NODE_PT_affine_bake")

@@ -15,6 +15,8 @@ import pytest
 from affine_bake.jobs import texture as jobs
 from affine_bake.tests.support import oracle
 
+pytestmark = pytest.mark.bpy
+
 
 def _plane_blend(path, material_name="M", autorun_marker=None):
     oracle.reset_scene()

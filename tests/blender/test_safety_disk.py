@@ -22,6 +22,8 @@ import pytest
 from affine_bake.bake import outputs
 from affine_bake.tests.support import oracle
 
+pytestmark = pytest.mark.bpy
+
 SMALL_FS = "16k"  # 4 pages: six output files cannot fit, however well they compress
 
 

@@ -22,6 +22,8 @@ from affine_bake.jobs import texture as jobs
 from affine_bake.jobs.scene import MEMORY_SHARE, available_memory, memory_estimate
 from affine_bake.tests.support import oracle
 
+pytestmark = pytest.mark.bpy
+
 
 def _peak_rss(args: list[str], cwd) -> tuple[int, int]:
     """(exit code, peak resident bytes) of one CLI run in its own small-parented process."""

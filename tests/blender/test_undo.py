@@ -21,6 +21,8 @@ from affine_bake.operators.bake_texture import AFFINE_BAKE_OT_bake_texture
 from affine_bake.operators.preview import AFFINE_BAKE_OT_preview
 from affine_bake.tests.support.scenes import gradient_plane
 
+pytestmark = pytest.mark.bpy
+
 RES = 16
 AS_A_BUTTON = ("INVOKE_DEFAULT", True)  # execution context, undo: what a UI button does
 

@@ -8,6 +8,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles, pytest.mark.slow]
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

@@ -6,6 +6,10 @@ import json
 import subprocess
 import sys
 
+import pytest
+
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles, pytest.mark.eevee, pytest.mark.slow]
+
 
 def test_quick_demo_writes_every_output_and_preview_matches_cycles(tmp_path):
     out = tmp_path / "demo_out"

@@ -26,6 +26,8 @@ from affine_bake.jobs.lightfield import light_field_sampler
 from affine_bake.lightfield import camera_plane, refine4d
 from affine_bake.tests.support import oracle, scenes
 
+pytestmark = [pytest.mark.bpy, pytest.mark.eevee]
+
 RES = 16
 TOL = 1e-3
 

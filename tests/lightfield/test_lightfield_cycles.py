@@ -13,6 +13,8 @@ from affine_bake.jobs.lightfield import light_field_sampler
 from affine_bake.lightfield import refine4d
 from affine_bake.tests.support import oracle, scenes
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 RES = 16
 
 

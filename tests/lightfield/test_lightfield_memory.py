@@ -22,6 +22,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 
 import bench_lightfield as B  # noqa: E402
 
+pytestmark = [pytest.mark.bpy, pytest.mark.slow]
+
 STORAGE = {False: 12 + 24,  # float32 RGB values + float32 lo/hi RGB per view-texel
            True: 6 + 12}    # --half: float16 values and float16 (outward) bounds
 

@@ -8,12 +8,15 @@ import warnings
 
 import bpy
 import numpy as np
+import pytest
 from bpy_extras.object_utils import world_to_camera_view
 
 from affine_bake.blender import lightfield_views as views
 from affine_bake.jobs.lightfield import light_field_sampler
 from affine_bake.lightfield import camera_plane, outputs, refine4d
 from affine_bake.tests.support import scenes
+
+pytestmark = [pytest.mark.bpy, pytest.mark.eevee]
 
 
 def test_camera_plane_layout_and_focus(scene):

@@ -11,6 +11,8 @@ from affine_bake.shader_nodes.contract import Capabilities, UVSampler
 from affine_bake.shader_nodes.errors import BakeInputError, TargetError
 from affine_bake.tests.support import oracle
 
+pytestmark = pytest.mark.bpy
+
 
 def _plane():
     obj = oracle.add_plane()

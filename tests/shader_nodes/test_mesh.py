@@ -10,6 +10,8 @@ import pytest
 from affine_bake import api
 from affine_bake.tests.support import cycles_check, oracle
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 RES = 32
 TEXCOORD = ["Generated", "Normal", "UV", "Object"]
 GEOMETRY = ["Position", "Normal", "True Normal", "Incoming", "Parametric"]

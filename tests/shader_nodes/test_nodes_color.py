@@ -13,6 +13,8 @@ import pytest
 
 from affine_bake.tests.support import cycles_check, oracle
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 BLEND_MODES = ["MIX", "DARKEN", "MULTIPLY", "BURN", "LIGHTEN", "SCREEN", "DODGE", "ADD",
                "OVERLAY", "SOFT_LIGHT", "LINEAR_LIGHT", "DIFFERENCE", "EXCLUSION", "SUBTRACT",
                "DIVIDE", "HUE", "SATURATION", "COLOR", "VALUE"]

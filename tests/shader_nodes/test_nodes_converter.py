@@ -22,6 +22,8 @@ import pytest
 
 from affine_bake.tests.support import oracle
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 REGIONS, PER_REGION = 8, 4
 RES = REGIONS * PER_REGION
 TOL = 1e-4

@@ -9,6 +9,8 @@ import pytest
 
 from affine_bake.tests.support import cycles_check, oracle
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 RES = 32
 METHODS = ["ia", "aa", "raa"]
 

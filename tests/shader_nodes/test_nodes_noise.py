@@ -10,12 +10,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.aa_core import arithmetic
+from affine_bake.shader_nodes import ir
+from affine_bake.shader_nodes.nodes import noise as nz
+from affine_bake.tests.support import oracle
 
-from affine_bake.aa_core import arithmetic  # noqa: E402
-from affine_bake.shader_nodes import ir  # noqa: E402
-from affine_bake.shader_nodes.nodes import noise as nz  # noqa: E402
-from affine_bake.tests.support import oracle  # noqa: E402
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
 RES = 32
 DEFAULTS = {"W": 0.0, "Scale": 5.0, "Detail": 2.0, "Roughness": 0.5, "Lacunarity": 2.0,

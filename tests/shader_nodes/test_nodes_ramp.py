@@ -11,6 +11,8 @@ import pytest
 from affine_bake.shader_nodes.nodes import ramp
 from affine_bake.tests.shader_nodes.test_nodes_color import assert_matches, scene, shaped
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 INTERPOLATIONS = ["CONSTANT", "LINEAR", "EASE", "CARDINAL", "B_SPLINE"]
 COLOR_MODES = [("RGB", "NEAR"), ("HSV", "NEAR"), ("HSV", "FAR"), ("HSV", "CW"), ("HSV", "CCW"),
                ("HSL", "NEAR"), ("HSL", "FAR"), ("HSL", "CW"), ("HSL", "CCW")]

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import importlib.util
 
+import bpy
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.tests.support import oracle
 
-from affine_bake.tests.support import oracle  # noqa: E402
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
 RES = 32  # bake resolution: point texels, and 16 × 16 regions of 2 × 2 samples for bounds
 REGIONS = 16

@@ -9,6 +9,8 @@ import pytest
 
 from affine_bake.tests.shader_nodes.test_nodes_color import assert_matches, scene, shaped, sock
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 MAPPING_TYPES = ["POINT", "TEXTURE", "VECTOR", "NORMAL"]
 TRANSFORMS = [
     ((0.3, -0.2, 0.5), (0.4, -0.7, 1.1), (1.5, 0.8, -1.2)),

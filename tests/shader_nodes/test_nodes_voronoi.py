@@ -21,6 +21,8 @@ import pytest
 
 from affine_bake.tests.support import cycles_check, oracle
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 METHODS = ("aa", "raa", "ia")
 TOL = 1e-4
 BORDER_FRACTION = 0.01

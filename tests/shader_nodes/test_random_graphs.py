@@ -10,18 +10,17 @@ a failure prints the graph (hypothesis.note) and hypothesis' reproduction blob.
 
 from __future__ import annotations
 
+import bpy
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, note, settings
+from hypothesis import strategies as st
 
-bpy = pytest.importorskip("bpy")
-hypothesis = pytest.importorskip("hypothesis")
+from affine_bake.shader_nodes.errors import BakeInputError, UnsupportedOptionError
+from affine_bake.tests.support import graphgen, oracle
+from affine_bake.tests.support import stability_util as su
 
-from hypothesis import HealthCheck, given, note, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-
-from affine_bake.shader_nodes.errors import BakeInputError, UnsupportedOptionError  # noqa: E402
-from affine_bake.tests.support import graphgen, oracle  # noqa: E402
-from affine_bake.tests.support import stability_util as su  # noqa: E402
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
 SETTINGS = dict(deadline=None, derandomize=True, print_blob=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,

@@ -12,6 +12,8 @@ from affine_bake.bake import bake_texture
 from affine_bake.shader_nodes.tape import Tape
 from affine_bake.tests.support import oracle
 
+pytestmark = pytest.mark.bpy
+
 METHODS = ["aa", "raa", "ia"]
 
 

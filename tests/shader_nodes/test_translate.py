@@ -13,6 +13,8 @@ from affine_bake.shader_nodes.errors import BakeInputError, TargetError, Unsuppo
 from affine_bake.shader_nodes.values import LUMINANCE
 from affine_bake.tests.support import cycles_check, oracle
 
+pytestmark = pytest.mark.bpy
+
 RES = 16
 
 
@@ -40,6 +42,7 @@ def _group(name: str, inputs: list[tuple[str, str]], outputs: list[tuple[str, st
     return tree, gin, gout
 
 
+@pytest.mark.cycles
 def test_vector_to_colour_link_matches_cycles(scene):
     obj, mat, color = _plane_with()
     tc = mat.node_tree.nodes.new("ShaderNodeTexCoord")
@@ -47,6 +50,7 @@ def test_vector_to_colour_link_matches_cycles(scene):
     assert _max_error(obj) < 1e-4
 
 
+@pytest.mark.cycles
 def test_vector_to_float_is_component_mean(scene):
     obj, mat, color = _plane_with()
     nt = mat.node_tree
@@ -56,6 +60,7 @@ def test_vector_to_float_is_component_mean(scene):
     assert _max_error(obj) < 1e-4
 
 
+@pytest.mark.cycles
 def test_colour_to_float_is_cycles_luminance(scene):
     obj, mat, color = _plane_with()
     nt = mat.node_tree
@@ -71,6 +76,7 @@ def test_colour_to_float_is_cycles_luminance(scene):
     assert np.allclose(s.points([[0.3, 0.3]]), expected, atol=1e-7)
 
 
+@pytest.mark.cycles
 def test_group_flattened_with_conversions_and_defaults(scene):
     """A colour into a float group socket (luminance) and out to a colour (broadcast),
     plus an unlinked group input using the group node's own value."""
@@ -92,6 +98,7 @@ def test_group_flattened_with_conversions_and_defaults(scene):
     assert not any(n.type in ("ShaderNodeGroup", "NodeGroupInput") for n in graph.nodes.values())
 
 
+@pytest.mark.cycles
 def test_nested_groups_and_reroutes(scene):
     obj, mat, color = _plane_with()
     nt = mat.node_tree
@@ -114,6 +121,7 @@ def test_nested_groups_and_reroutes(scene):
     assert _max_error(obj) < 1e-4
 
 
+@pytest.mark.cycles
 def test_muted_node_passes_through_its_internal_link(scene):
     obj, mat, color = _plane_with()
     nt = mat.node_tree
@@ -131,6 +139,7 @@ def test_muted_node_passes_through_its_internal_link(scene):
     assert np.allclose(api.Sampler(obj).points([[0.5, 0.5]]), (0.8, 0.2, 0.5))
 
 
+@pytest.mark.cycles
 def test_active_cycles_output_is_used(scene):
     obj, mat, color = _plane_with()
     nt = mat.node_tree
@@ -197,6 +206,7 @@ def test_missing_target_socket_names_node_and_material(scene):
         api.Sampler(obj, target="Emission:Bogus")
 
 
+@pytest.mark.cycles
 def test_json_round_trip_evaluates_the_same(scene):
     obj, mat, color = _plane_with()
     nt = mat.node_tree
@@ -216,6 +226,7 @@ def test_json_round_trip_evaluates_the_same(scene):
     assert np.array_equal(s.points(uv), s2.points(uv))
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("node_type", ["ShaderNodeRGBToBW", "ShaderNodeMath"])
 def test_muted_node_does_not_convert_its_pass_through(scene, node_type):
     """Blender hands Cycles the muted node's source directly: a vector through a muted
@@ -230,6 +241,7 @@ def test_muted_node_does_not_convert_its_pass_through(scene, node_type):
     assert _max_error(obj) < 1e-4
 
 
+@pytest.mark.cycles
 def test_link_from_unavailable_output_counts_as_unlinked(scene):
     """Voronoi 2D hides its W output; Cycles ignores a link from it (Emission stays white)."""
     obj = oracle.add_plane()
