@@ -2,9 +2,8 @@
 
 A test file that needs bpy says so with a module-level ``pytestmark`` holding
 ``pytest.mark.bpy``. Where bpy cannot be imported, such a file is left uncollected only when
-the run deselects it (``-m "not bpy"``); any other run stops with a usage error, so a broken
-bpy install never turns into skipped tests. Where bpy imports, every file is collected and a
-broken import fails the suite.
+the run deselects it (``-m "not bpy"``); any other run collects it and fails on the import,
+so a missing or broken bpy never turns into skipped tests.
 """
 
 from __future__ import annotations
@@ -34,18 +33,16 @@ def module_marks(path: Path) -> set[str]:
 
 
 def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    """Skip collecting a bpy file only where bpy cannot import and the run deselects it."""
     if BPY_IMPORTABLE or collection_path.suffix != ".py" or \
             not collection_path.name.startswith("test_"):
         return None
     marks = module_marks(collection_path)
-    if "bpy" not in marks:
-        return None
     expr = config.getoption("markexpr")
-    if expr and not Expression.compile(expr).evaluate(lambda name, **_: name in marks):
+    if "bpy" in marks and expr and \
+            not Expression.compile(expr).evaluate(lambda name, **_: name in marks):
         return True
-    raise pytest.UsageError(
-        f"{collection_path.name} needs bpy, which cannot be imported here; install it "
-        f"(make venv) or deselect these tests with -m \"not bpy\"")
+    return None
 
 
 @pytest.fixture
