@@ -91,15 +91,6 @@ def translate(material: Any, target: str = "emit") -> ir.Graph:
     return tr.graph
 
 
-def _failed_imports_note() -> str:
-    from .nodes import FAILED_IMPORTS
-
-    if not FAILED_IMPORTS:
-        return ""
-    return " (node modules that failed to import: " + "; ".join(
-        f"{k}: {v}" for k, v in sorted(FAILED_IMPORTS.items())) + ")"
-
-
 def _target_socket(material: Any, target: str) -> Any:
     tree = material.node_tree
     if target == "emit":
@@ -149,8 +140,7 @@ class _Translator:
             raise UnsupportedNodeError(
                 f"material {self.material.name!r} uses node(s) Affine Bake cannot evaluate: "
                 + "; ".join(self.unsupported)
-                + ". Replace them, or bake that part with Cycles and feed it in as an image."
-                + _failed_imports_note())
+                + ". Replace them, or bake that part with Cycles and feed it in as an image.")
 
     # ------------------------------------------------------------- sources
     def input_source(self, scope: _Scope, socket: Any) -> _Source | None:

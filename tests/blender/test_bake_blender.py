@@ -6,12 +6,11 @@ import bpy
 import numpy as np
 import pytest
 
+from affine_bake import api
 from affine_bake.bake import bake_texture
 from affine_bake.tests.support import oracle
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
-
-api = pytest.importorskip("affine_bake.api")
 
 
 def uv_material():

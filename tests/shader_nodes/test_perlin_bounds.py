@@ -12,17 +12,7 @@ import pytest
 from affine_bake.aa_core import arithmetic
 from affine_bake.shader_nodes.nodes import perlin
 
-
-def _methods():
-    out = []
-    for m in ("ia", "aa", "raa"):
-        try:
-            arithmetic(m)
-        except Exception:  # noqa: BLE001 - an arithmetic still being written
-            out.append(pytest.param(m, marks=pytest.mark.skip(reason=f"{m} not available")))
-        else:
-            out.append(m)
-    return out
+METHODS = ["ia", "aa", "raa"]
 
 
 def _check(method: str, lo: np.ndarray, hi: np.ndarray, samples: int, seed: int = 0):
@@ -41,7 +31,7 @@ def _check(method: str, lo: np.ndarray, hi: np.ndarray, samples: int, seed: int 
     return bad, bhi - blo, vals.max(axis=0) - vals.min(axis=0)
 
 
-@pytest.mark.parametrize("method", _methods())
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("dims", [1, 2, 3, 4])
 @pytest.mark.parametrize("width", [0.02, 0.3, 1.0, 2.5, 8.0])
 def test_snoise_bounds_contain_dense_samples(method, dims, width):
@@ -55,7 +45,7 @@ def test_snoise_bounds_contain_dense_samples(method, dims, width):
     assert np.all(widths <= 2 * perlin.NOISE_BOUND[dims] + 1e-9)
 
 
-@pytest.mark.parametrize("method", _methods())
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("dims", [1, 2, 3, 4])
 def test_snoise_bounds_per_cell_are_tight(method, dims):
     """Inside one cell the bound is the cell polynomial's range, not the global one."""
@@ -68,7 +58,7 @@ def test_snoise_bounds_per_cell_are_tight(method, dims):
     assert np.median(spans / widths) > {1: 0.9, 2: 0.85, 3: 0.75, 4: 0.6}[dims]
 
 
-@pytest.mark.parametrize("method", _methods())
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("centre", [99999.7, -99999.7, 100000.0, 250000.3, 999999.5, 1.0e6,
                                     -1.0e6, 3.2e6])
 def test_snoise_bounds_across_precision_wrap(method, centre):
