@@ -1,14 +1,17 @@
 """Property tests: random node graphs over every supported node type and option
-(tests/graphgen.py) are evaluated on a plane; point samples must lie inside the aa, raa
+(tests/support/graphgen.py) are evaluated on a plane; point samples must lie inside the aa, raa
 and ia bounds, no bound is NaN where the box is on the mesh, and a point that is finite
 never sits outside a bound; a smaller set is checked against Cycles' 1-spp bake.
 
 Built in bpy (the translator runs) and directly as ir.Graph (bpy-free evaluation of any
 socket-to-socket link). Fixed budget: derandomized, max_examples 150 / 150 / 40, no deadline;
-a failure prints the graph (hypothesis.note) and hypothesis' reproduction blob.
+a failure prints the graph (hypothesis.note) and hypothesis' reproduction blob. A graph the
+sampler refuses is allowed, but each property fails unless 90 % of its graphs are evaluated.
 """
 
 from __future__ import annotations
+
+from collections import Counter
 
 import bpy
 import numpy as np
@@ -39,6 +42,7 @@ def plane():
     oracle.reset_scene()
 
 
+GRID_CHANNELS = 8 * 8 * 3  # region-channels of the 8 × 8 grid checked against Cycles
 CYCLES_EXCLUDE: frozenset = frozenset()  # node types not drawn where Cycles is the judge
 
 
@@ -81,50 +85,84 @@ def check_sound(s, blo=BLO, bhi=BHI, k=5) -> dict:
     return stats
 
 
-@settings(max_examples=150, **SETTINGS)
-@given(data=st.data())
-def test_random_bpy_graphs(plane, data):
-    mat, log = _material(plane, data.draw)
-    note(graphgen.describe(log))
-    try:
-        s = su.sampler(plane)
-    except UnsupportedOptionError as exc:  # a documented refusal, before any sampling
-        note(f"refused: {exc}")
-        assert mat.name in str(exc)
-        return
-    note(s.graph.to_json())
-    check_sound(s)
+MIN_EVALUATED = 0.9  # share of drawn graphs that must be evaluated, not refused
 
 
-@settings(max_examples=150, **SETTINGS)
-@given(data=st.data())
-def test_random_ir_graphs(data):
+def assert_mostly_evaluated(counts: Counter) -> None:
+    """A refusal is allowed, but a generator whose graphs are mostly refused tests nothing."""
+    assert counts["evaluated"] >= MIN_EVALUATED * counts["drawn"], dict(counts)
+
+
+def test_random_bpy_graphs(plane):
+    counts = Counter()
+
+    @settings(max_examples=150, **SETTINGS)
+    @given(data=st.data())
+    def check(data):
+        mat, log = _material(plane, data.draw)
+        counts["drawn"] += 1  # a graph was built (draws the generator rejects do not count)
+        note(graphgen.describe(log))
+        try:
+            s = su.sampler(plane)
+        except UnsupportedOptionError as exc:  # a documented refusal, before any sampling
+            note(f"refused: {exc}")
+            assert mat.name in str(exc)
+            return
+        note(s.graph.to_json())
+        check_sound(s)
+        counts["evaluated"] += 1
+
+    check()
+    assert_mostly_evaluated(counts)
+
+
+def test_random_ir_graphs():
     from affine_bake import api
 
-    graph, log = graphgen.build_ir(data.draw)
-    note(graphgen.describe(log))
-    try:
-        s = api.Sampler.from_parts(graph, su.plane_mesh())
-    except BakeInputError as exc:  # e.g. a link from an output the options disable
-        note(f"refused: {exc}")
-        return
-    check_sound(s)
+    counts = Counter()
+
+    @settings(max_examples=150, **SETTINGS)
+    @given(data=st.data())
+    def check(data):
+        graph, log = graphgen.build_ir(data.draw)
+        counts["drawn"] += 1
+        note(graphgen.describe(log))
+        try:
+            s = api.Sampler.from_parts(graph, su.plane_mesh())
+        except BakeInputError as exc:  # e.g. a link from an output the options disable
+            note(f"refused: {exc}")
+            return
+        check_sound(s)
+        counts["evaluated"] += 1
+
+    check()
+    assert_mostly_evaluated(counts)
 
 
-@settings(max_examples=40, **SETTINGS)
-@given(data=st.data())
-def test_random_graphs_against_cycles(plane, data):
+def test_random_graphs_against_cycles(plane):
     """Cycles' 1-spp samples of 8 × 8 regions (2 × 2 samples each) inside the aa bounds."""
-    mat, log = _material(plane, data.draw, CYCLES_EXCLUDE)
-    note(graphgen.describe(log))
-    try:
-        s = su.sampler(plane)
-    except UnsupportedOptionError:
-        return
-    check_sound(s, GRID[0], GRID[1], k=3)
-    for m in ("aa", "ia"):
-        bad, _ = su.cycles_violations(plane, m, regions=8, per_region=2)
-        assert bad == 0, f"{bad} Cycles samples outside the {m} bounds"
+    counts = Counter()
+
+    @settings(max_examples=40, **SETTINGS)
+    @given(data=st.data())
+    def check(data):
+        mat, log = _material(plane, data.draw, CYCLES_EXCLUDE)
+        counts["drawn"] += 1
+        note(graphgen.describe(log))
+        try:
+            s = su.sampler(plane)
+        except UnsupportedOptionError:
+            return
+        check_sound(s, GRID[0], GRID[1], k=3)
+        for m in ("aa", "ia"):
+            # a random graph may divide by a range through zero: any region may be unbounded
+            bad, _ = su.cycles_violations(plane, m, regions=8, per_region=2,
+                                          unbounded=GRID_CHANNELS)
+            assert bad == 0, f"{bad} Cycles samples outside the {m} bounds"
+        counts["evaluated"] += 1
+
+    check()
+    assert_mostly_evaluated(counts)
 
 
 # --------------------------------------------------------------------------- found by the generator
