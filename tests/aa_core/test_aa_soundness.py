@@ -22,7 +22,7 @@ from affine_bake.aa_core import arithmetic
 RANGE = ("ia", "aa", "raa")
 N_BOXES = 480
 N_SAMPLES = 24
-TOTAL = {"samples": 0}
+CHECKED: dict[str, int] = {}  # op -> point samples compared with its bounds (all arithmetics)
 
 
 def make_boxes(rng: np.random.Generator, n: int, dim: int, scale: float = 1.0):
@@ -223,24 +223,25 @@ def _run(name, seed, n=N_BOXES, s=N_SAMPLES, scale=1.0, check32=True):
         p32 = arithmetic("point", dtype=np.float32)
         v32 = fn(p32, [x32[:, i] for i in range(arity)], ks.astype(np.float32))
         evals.append(np.where(inside, np.asarray(v32, dtype=np.float64), np.nan))
+    checked = 0
     for kind, (blo, bhi) in results.items():
         rl, rh = np.repeat(blo, s), np.repeat(bhi, s)
         for v in evals:
             real = ~np.isnan(v)
+            checked += int(real.sum())
             bad = real & ((v < rl) | (v > rh))
             if bad.any():
                 i = np.flatnonzero(bad)[0]
                 b = i // s
                 pytest.fail(f"{name}/{kind}: {bad.sum()} violations; box {lo[b]}..{hi[b]} "
                             f"x={x[i]} value={v[i]!r} bounds=({rl[i]!r}, {rh[i]!r})")
-    TOTAL["samples"] += vals.size * len(RANGE)
-    return results
+    return results, checked
 
 
 @pytest.mark.parametrize("name", sorted(OPS))
 def test_op_contains_samples(name):
     """Every sample of every op lies inside the IA, AA and RAA bounds."""
-    res = _run(name, seed=zlib.crc32(name.encode()))
+    res, CHECKED[name] = _run(name, seed=zlib.crc32(name.encode()))
     # RAA and AA never wider than IA (they intersect with the same interval hull)
     wi = res["ia"][1] - res["ia"][0]
     for kind in ("aa", "raa"):
@@ -260,11 +261,8 @@ def test_op_contains_samples_hypothesis(name, seed, scale):
 
 
 def test_sample_count_reached():
-    """The suite checks at least 10^6 point samples (counted across arithmetics)."""
-    n = 0
-    for name in ("sin", "mul", "wrap"):
-        before = TOTAL["samples"]
-        _run(name, seed=1)
-        n += TOTAL["samples"] - before
-    per_op = n / 3
-    assert per_op * len(OPS) >= 1e6
+    """test_op_contains_samples compares at least 10^6 point samples (non-NaN, counted across
+    arithmetics) with the bounds; ops it has not run in this session are run here."""
+    for name in sorted(set(OPS) - set(CHECKED)):
+        _, CHECKED[name] = _run(name, seed=zlib.crc32(name.encode()))
+    assert sum(CHECKED.values()) >= 1e6, CHECKED

@@ -154,8 +154,7 @@ def test_select_decided_picks_exact_branch(kind):
     x, = ar.inputs(lo, lo + 1.0)
     c = ar.gt(x, 0.0)
     assert isinstance(c, Truth)
-    assert ar.decided(c).tolist() == [True, False, True] or ar.decided(c).tolist() == [
-        True, True, False]
+    assert ar.decided(c).tolist() == [True, True, False]  # x in [-2, -1], [1, 2], [-0.5, 0.5]
     out = ar.select(c, x * 2.0, x - 10.0)
     olo, ohi = ar.bounds(out)
     assert olo[0] == pytest.approx(-12.0, rel=1e-5) and ohi[0] == pytest.approx(-11.0, rel=1e-5)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from affine_bake.shader_nodes.nodes import perlin
 from affine_bake.tests.support import stability_cases as sc
 from affine_bake.tests.support import stability_util as su
 from affine_bake.tests.support.stability_util import math, uv_components
@@ -39,9 +40,12 @@ def test_noise_near_precision_wrap(name):
         assert bad == 0, (name, m, bad)
 
 
-# bound width floors over boxes of 1e-6..1e-9 (measured: 2.9e-5, 3.2e-3, 0.36, 1.02):
-# every operation widens by 2^-21 relative, i.e. by ~0.05 per operation at 1e5
-WIDTH_FLOOR = {0.0: 1e-4, 1e3: 1e-2, 1e5 - 10.5: 0.5, 1e6 + 10.5: 1.03}
+# bound width floors over boxes of 1e-9 (measured: 2.92e-5, 3.16e-3, 0.362, 1.020003), 10 %
+# above: every operation widens by 2^-21 relative, i.e. by ~0.05 per operation at 1e5. At
+# 1e6 the bound is the Fac's global range, 0.5 ± 0.5·NOISE_BOUND[3] (width 1.02), and no wider
+# than that plus its outward rounding.
+WIDTH_FLOOR = {0.0: 3.2e-5, 1e3: 3.5e-3, 1e5 - 10.5: 0.4,
+               1e6 + 10.5: perlin.NOISE_BOUND[3] + 1e-5}
 
 
 @pytest.mark.parametrize("offset", sorted(WIDTH_FLOOR))

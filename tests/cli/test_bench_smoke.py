@@ -50,7 +50,7 @@ def test_bench_quick_runs_and_writes_results(tmp_path):
     assert chain[-1]["point_us"] > 0 and chain[-1]["aa_us"] > 0
     lf = sc["lightfield"]["rows"]
     assert [r["views"] for r in lf] == [4, 9] and all(r["area_samples"] > 0 for r in lf)
-    assert "status" in res["vs_cycles"]
+    assert res["vs_cycles"]["status"] == "ok", res["vs_cycles"]  # bake_vs_cycles exited 0
     md = (tmp_path / "tables.md").read_text()
     assert "| material |" in md and "exponent" in md
 

@@ -9,6 +9,7 @@ import pytest
 
 from affine_bake import api
 from affine_bake.bake import bake_texture
+from affine_bake.bake.refine import MEAN
 from affine_bake.shader_nodes.tape import Tape
 from affine_bake.tests.support import oracle
 
@@ -195,14 +196,67 @@ def test_bake_with_and_without_simplification_agree(scene):
     assert fast.stats["simplify"] and not full.stats["simplify"]
     assert abs(fast.stats["area_samples"] - full.stats["area_samples"]) \
         <= 0.02 * full.stats["area_samples"]
-    n = 16
-    t = (np.arange(4) + 0.5) / 4
+    assert np.nanmax(np.abs(fast.value - full.value)) < 2 * max(
+        full.stats["certified_max_error"], fast.stats["certified_max_error"])
+    # each texel's bound contains the shader mean: a range leaf's bound contains its points
+    # (a MEAN leaf's bounds only its mean), so a texel made of range leaves contains the mean
+    # of any point set spread as its leaves are. Checked on 4 × 4 points per texel and on
+    # one point per leaf-texel overlap.
+    for result in (full, fast):
+        leaves = result.leaves
+        ranged = (leaves.flags & MEAN) == 0
+        uv = dense_uv(16, 4)
+        lo, hi, row = leaf_bounds_at(leaves, uv)
+        vals = s.points(uv)
+        inside = (vals >= lo - 1e-7) & (vals <= hi + 1e-7)
+        assert inside[ranged[row]].all() and ranged[row].mean() > 0.3  # measured 0.39
+        mean, only_ranged = leaf_weighted_mean(s, leaves, 16, ranged)
+        ok = (mean >= result.lo - 1e-6) & (mean <= result.hi + 1e-6)
+        assert ok[only_ranged].all() and only_ranged.mean() > 0.3  # measured 0.375
+
+
+def dense_uv(n: int, k: int) -> np.ndarray:
+    """(n·n·k·k, 2) stratified points, k × k per texel of an n × n texture."""
+    t = (np.arange(k) + 0.5) / k
     ou, ov = np.meshgrid(t, t)
     j, i = np.mgrid[0:n, 0:n]
     uv = np.stack([(i[..., None] + ou.ravel()) / n, (j[..., None] + ov.ravel()) / n], -1)
-    pts = s.points(uv.reshape(-1, 2)).reshape(n, n, 16, 3)
-    # each texel's bound contains the shader mean; every leaf's bound contains its points,
-    # so the texel bound also contains the mean of any point set spread as the leaves are
-    assert np.nanmax(np.abs(fast.value - full.value)) < 2 * max(
-        full.stats["certified_max_error"], fast.stats["certified_max_error"])
-    assert np.isfinite(pts).all()
+    return uv.reshape(-1, 2)
+
+
+def leaf_bounds_at(leaves, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(lo, hi, row) of the leaf holding each point (closed boxes: either on a shared edge)."""
+    rows = np.empty(len(uv), dtype=int)
+    for a in range(0, len(uv), 256):
+        p = uv[a:a + 256, None]
+        inside = ((p >= leaves.box_lo) & (p <= leaves.box_hi)).all(axis=-1)
+        assert inside.any(axis=1).all()
+        rows[a:a + 256] = inside.argmax(axis=1)
+    return leaves.lo[rows], leaves.hi[rows], rows
+
+
+def leaf_weighted_mean(s, leaves, n: int, ranged: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n, n, C) texel means of a point set spread as the leaves are (the shader at the
+    centre of every leaf-texel overlap, weighted by the overlap's area), and (n, n) True
+    where a texel overlaps range leaves only."""
+    centres, weights, texel = [], [], []
+    mixed = np.zeros(n * n, dtype=bool)
+    for lo, hi, is_range in zip(leaves.box_lo, leaves.box_hi, ranged, strict=True):
+        i0, j0 = np.floor(lo * n).astype(int)
+        i1, j1 = np.ceil(hi * n).astype(int)
+        for j in range(j0, j1):
+            for i in range(i0, i1):
+                a = np.maximum(lo, np.array([i, j]) / n)
+                b = np.minimum(hi, np.array([i + 1, j + 1]) / n)
+                if (b > a).all():
+                    centres.append(0.5 * (a + b))
+                    weights.append(np.prod(b - a))
+                    texel.append(j * n + i)
+                    mixed[j * n + i] |= not is_range
+    vals = s.points(np.array(centres)) * np.array(weights)[:, None]
+    sums = np.zeros((n * n, vals.shape[1]))
+    area = np.zeros(n * n)
+    np.add.at(sums, np.array(texel), vals)
+    np.add.at(area, np.array(texel), weights)
+    return (sums / area[:, None]).reshape(n, n, -1), ~mixed.reshape(n, n)
+
