@@ -1,5 +1,6 @@
-"""Small scenes the Blender-side tests share: a gradient plane to bake, a glossy plane under
-a Sun for light fields, and the scene state a cancelled job must leave untouched."""
+"""Small scenes the Blender-side tests share: a gradient plane to bake (also saved as a
+.blend), node-test scenes, a glossy plane under a Sun for light fields, and the scene state
+a cancelled job must leave untouched."""
 
 from __future__ import annotations
 
@@ -29,6 +30,46 @@ def gradient_plane(name: str = "Grad"):
     nt.links.new(comb.outputs["Vector"], colour)
     obj.data.materials.append(mat)
     return obj, mat
+
+
+def sock(collection, identifier: str):
+    """A node socket by identifier (bpy indexes sockets by name, which repeats on Math)."""
+    return next(s for s in collection if s.identifier == identifier)
+
+
+def shaped(nt, coords, loc=(0.0, 0.0, 0.0), rot=(0.0, 0.0, 0.0), scale=(1.0, 1.0, 1.0)):
+    """A Point Mapping of a coordinate output: varied, affine inputs for the node under test."""
+    m = nt.nodes.new("ShaderNodeMapping")
+    m.vector_type = "POINT"
+    m.inputs["Location"].default_value = loc
+    m.inputs["Rotation"].default_value = rot
+    m.inputs["Scale"].default_value = scale
+    nt.links.new(coords, m.inputs["Vector"])
+    return m.outputs["Vector"]
+
+
+def node_scene(shape: str):
+    """A fresh scene with a plane or a UV sphere and an emission material on it.
+
+    Returns (object, node tree, Texture Coordinate node, Emission colour input)."""
+    oracle.reset_scene()
+    obj = oracle.add_plane() if shape == "plane" else oracle.add_uv_sphere()
+    mat, color_in = oracle.emission_material()
+    obj.data.materials.append(mat)
+    nt = mat.node_tree
+    return obj, nt, nt.nodes.new("ShaderNodeTexCoord"), color_in
+
+
+def uv_gradient_blend(path) -> str:
+    """A plane whose emission is its UV coordinates, saved to `path`; the object name."""
+    oracle.reset_scene()
+    obj = oracle.add_plane()
+    mat, colour = oracle.emission_material("Grad")
+    coords = mat.node_tree.nodes.new("ShaderNodeTexCoord")
+    mat.node_tree.links.new(coords.outputs["UV"], colour)
+    obj.data.materials.append(mat)
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    return obj.name
 
 
 def texture_request(obj, out_dir, **kw):
