@@ -20,25 +20,11 @@ import numpy as np
 import pytest
 
 from affine_bake.bake import outputs
-from affine_bake.tests.support import oracle
+from affine_bake.tests.support.scenes import uv_gradient_blend
 
 pytestmark = pytest.mark.bpy
 
 SMALL_FS = "16k"  # 4 pages: six output files cannot fit, however well they compress
-
-
-def _gradient_blend(path) -> str:
-    """A plane whose emission is its UV coordinates, saved to `path`; the object name."""
-    import bpy
-
-    oracle.reset_scene()
-    obj = oracle.add_plane()
-    mat, colour = oracle.emission_material("Grad")
-    coords = mat.node_tree.nodes.new("ShaderNodeTexCoord")
-    mat.node_tree.links.new(coords.outputs["UV"], colour)
-    obj.data.materials.append(mat)
-    bpy.ops.wm.save_as_mainfile(filepath=str(path))
-    return obj.name
 
 
 def _unshare_works(tmp_path) -> bool:
@@ -60,7 +46,7 @@ def test_cli_on_a_full_tmpfs_says_so_once_and_leaves_nothing(tmp_path):
     if not _unshare_works(tmp_path):
         pytest.skip("cannot mount a small tmpfs here (no unshare -rm / user namespaces)")
     blend = tmp_path / "s.blend"
-    name = _gradient_blend(blend)
+    name = uv_gradient_blend(blend)
     small = tmp_path / "small"
     small.mkdir()
     out = small / "out"  # does not exist yet: the bake creates it, and removes it again
@@ -113,7 +99,7 @@ def test_file_size_limit_gives_one_message_and_changes_nothing(tmp_path):
     """EFBIG mid-write (the texture EXR is larger than the limit): the job's outcome is one
     message, the scene is as before and the folder holds only what it held."""
     blend = tmp_path / "s.blend"
-    name = _gradient_blend(blend)
+    name = uv_gradient_blend(blend)
     out = tmp_path / "out"
     out.mkdir()
     (out / "notes.txt").write_text("the user's own file")
@@ -133,7 +119,7 @@ def test_file_size_limit_gives_one_message_and_changes_nothing(tmp_path):
 
 def test_cli_file_size_limit_exits_2_with_the_folder_named(tmp_path):
     blend = tmp_path / "s.blend"
-    name = _gradient_blend(blend)
+    name = uv_gradient_blend(blend)
     out = tmp_path / "out"
     code = textwrap.dedent(f"""
         import resource, sys
@@ -175,6 +161,7 @@ PBR_SCRIPT = textwrap.dedent("""
     import bpy
     from affine_bake.jobs import texture as jobs
     from affine_bake.tests.support import oracle
+from affine_bake.tests.support.scenes import uv_gradient_blend
     out, mode = sys.argv[1], sys.argv[2]
     oracle.reset_scene()
     obj = oracle.add_plane()
