@@ -48,11 +48,18 @@ def test_bounds_hold_dense_samples(case):
                 assert not unbounded.any(), f"{name} {m}"
 
 
+# region-channels (of 8 × 8 × 3) whose bound is unbounded in every method: the regions the
+# singularity runs through (measured)
+UNBOUNDED = {"divide_self": 48, "divide_zero": 48, "inverse_sqrt": 48, "log": 48,
+             "normalize_zero": 8, "pow_minus2": 48, "pow_varying": 30, "tan_pole": 24}
+
+
 @pytest.mark.cycles
 @pytest.mark.parametrize("method", su.METHODS)
 def test_cycles_samples_inside(case, method):
     name, obj, _ = case
-    bad, _ = su.cycles_violations(obj, method, regions=8, per_region=4)
+    bad, _ = su.cycles_violations(obj, method, regions=8, per_region=4,
+                                  unbounded=UNBOUNDED.get(name, 0))
     assert bad == 0, f"{name}: {bad} Cycles samples outside the {method} bounds"
 
 

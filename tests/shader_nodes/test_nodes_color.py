@@ -1,92 +1,30 @@
 """Colour nodes against Cycles: Mix (Float, Vector uniform/non-uniform, Color in every blend
 mode with and without factor/result clamping), legacy MixRGB, Invert, Hue/Saturation/Value,
-Brightness/Contrast and Gamma, pointwise on a plane and a UV sphere, and bounds (aa, raa,
-ia) that contain every Cycles sample."""
+Brightness/Contrast and Gamma, pointwise on a plane and a UV sphere (every texel within 1e-4;
+blend modes with a jump may differ on 1 % of texels, by no more than the jump), and bounds
+(aa, raa, ia) that contain every Cycles sample."""
 
 from __future__ import annotations
 
-import json
-import os
-
-import numpy as np
 import pytest
 
-from affine_bake.tests.support import cycles_check, oracle
+from affine_bake.tests.support.cycles_check import assert_matches
+from affine_bake.tests.support.scenes import node_scene as scene
+from affine_bake.tests.support.scenes import shaped, sock
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
 BLEND_MODES = ["MIX", "DARKEN", "MULTIPLY", "BURN", "LIGHTEN", "SCREEN", "DODGE", "ADD",
                "OVERLAY", "SOFT_LIGHT", "LINEAR_LIGHT", "DIFFERENCE", "EXCLUSION", "SUBTRACT",
                "DIVIDE", "HUE", "SATURATION", "COLOR", "VALUE"]
-METHODS = ("aa", "raa", "ia")
-TOL = 1e-4
-DISCONTINUOUS_FRACTION = 0.01
-
-
-# --------------------------------------------------------------------------- scene helpers
-def sock(collection, identifier: str):
-    """A node socket by identifier (bpy indexes sockets by name)."""
-    return next(s for s in collection if s.identifier == identifier)
-
-
-def shaped(nt, coords, loc=(0.0, 0.0, 0.0), rot=(0.0, 0.0, 0.0), scale=(1.0, 1.0, 1.0)):
-    """A Point Mapping of a coordinate output: varied, affine inputs for the node under test."""
-    m = nt.nodes.new("ShaderNodeMapping")
-    m.vector_type = "POINT"
-    m.inputs["Location"].default_value = loc
-    m.inputs["Rotation"].default_value = rot
-    m.inputs["Scale"].default_value = scale
-    nt.links.new(coords, m.inputs["Vector"])
-    return m.outputs["Vector"]
-
-
-def scene(shape: str):
-    """A fresh scene with a plane or a UV sphere and an emission material on it.
-
-    Returns (object, node tree, Texture Coordinate node, Emission colour input)."""
-    oracle.reset_scene()
-    obj = oracle.add_plane() if shape == "plane" else oracle.add_uv_sphere()
-    mat, color_in = oracle.emission_material()
-    obj.data.materials.append(mat)
-    nt = mat.node_tree
-    return obj, nt, nt.nodes.new("ShaderNodeTexCoord"), color_in
-
-
-def check_points(obj, resolution: int = 32) -> tuple[float, float]:
-    """(max error on continuous texels, fraction of texels off by more than TOL).
-
-    The error is relative where Cycles' value exceeds 1 in magnitude (float32 precision)."""
-    ours, cycles, covered = cycles_check.point_errors(obj, resolution)
-    err = (np.abs(ours - cycles) / np.maximum(np.abs(cycles), 1.0)).max(axis=-1)[covered]
-    assert err.size > 0
-    bad = err > TOL
-    return float(np.max(err[~bad], initial=0.0)), float(bad.mean())
-
-
-def check_bounds(obj, regions: int = 8, per_region: int = 4) -> dict[str, float]:
-    """Zero violations for every method; returns the median bound width per method."""
-    widths = {}
-    for method in METHODS:
-        bad, w = cycles_check.bound_violations(obj, method, regions=regions,
-                                               per_region=per_region)
-        assert bad == 0, f"{method}: {bad} Cycles samples outside the bounds"
-        widths[method] = float(np.nanmedian(w))
-    return widths
-
-
-def assert_matches(obj, bounds: bool = True) -> None:
-    """Points within TOL of Cycles (up to 1% of texels at discontinuities), sound bounds.
-
-    With AFFINE_BAKE_NODE_STATS set to a file path, appends the measurements as JSON."""
-    err, frac = check_points(obj)
-    assert frac <= DISCONTINUOUS_FRACTION, f"{frac:.2%} texels off by > {TOL}"
-    assert err <= TOL
-    widths = check_bounds(obj) if bounds else {}
-    stats = os.environ.get("AFFINE_BAKE_NODE_STATS")
-    if stats:
-        case = os.environ.get("PYTEST_CURRENT_TEST", "").split(" ")[0]
-        with open(stats, "a") as fh:
-            fh.write(json.dumps({"case": case, "err": err, "off": frac, **widths}) + "\n")
+# blend modes with a jump: division by zero, Burn/Dodge's cut-offs, a hue taken from HSV
+JUMP_MODES = {"DIVIDE", "BURN", "DODGE", "HUE", "SATURATION", "COLOR"}
+# unbounded region-channels (of 8 × 8 × 3, measured) without clamping: division by a colour
+# range through zero; IA's HSV round trip through a zero chroma
+UNBOUNDED = {("DIVIDE", "plane"): 13, ("DIVIDE", "sphere"): {"aa": 33, "raa": 33, "ia": 51},
+             ("HUE", "sphere"): {"ia": 3}, ("SATURATION", "sphere"): {"ia": 3},
+             ("VALUE", "sphere"): {"ia": 3}}
+GAMMA_UNBOUNDED = {"plane": 15, "sphere": {"aa": 33, "raa": 33, "ia": 47}}  # x^-0.5 at x = 0
 
 
 # --------------------------------------------------------------------------- colour inputs
@@ -116,7 +54,8 @@ def test_mix_color_blend_modes_match_cycles(shape, mode, clamp):
     nt.links.new(b, sock(mix.inputs, "B_Color"))
     nt.links.new(fac, sock(mix.inputs, "Factor_Float"))
     nt.links.new(sock(mix.outputs, "Result_Color"), out)
-    assert_matches(obj)
+    assert_matches(obj, jumps=mode in JUMP_MODES,
+                   unbounded=0 if clamp else UNBOUNDED.get((mode, shape), 0))
 
 
 @pytest.mark.parametrize("shape,clamp", [("plane", False), ("plane", True), ("sphere", True)])
@@ -131,7 +70,8 @@ def test_legacy_mix_rgb_matches_cycles(shape, mode, clamp):
     nt.links.new(b, mix.inputs["Color2"])
     nt.links.new(fac, mix.inputs["Fac"])
     nt.links.new(mix.outputs["Color"], out)
-    assert_matches(obj)
+    assert_matches(obj, jumps=mode in JUMP_MODES,
+                   unbounded=0 if clamp else UNBOUNDED.get((mode, shape), 0))
 
 
 @pytest.mark.parametrize("shape", ["plane", "sphere"])
@@ -202,7 +142,7 @@ def test_gamma_matches_cycles(shape, gamma):
     node.inputs["Gamma"].default_value = gamma
     nt.links.new(a, node.inputs["Color"])
     nt.links.new(node.outputs["Color"], out)
-    assert_matches(obj)
+    assert_matches(obj, unbounded=GAMMA_UNBOUNDED[shape] if gamma < 0 else 0)
 
 
 def test_gamma_with_a_varying_exponent_matches_cycles():
@@ -212,4 +152,4 @@ def test_gamma_with_a_varying_exponent_matches_cycles():
     nt.links.new(a, node.inputs["Color"])
     nt.links.new(fac, node.inputs["Gamma"])
     nt.links.new(node.outputs["Color"], out)
-    assert_matches(obj)
+    assert_matches(obj, unbounded=15)  # the factor's range reaches negative exponents

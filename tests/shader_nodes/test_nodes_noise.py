@@ -2,7 +2,7 @@
 
 Direct tests feed the node functions Cycles' own baked Object coordinates (bit-exact
 float32 inputs), so they judge the node maths alone; the `api` tests go through the
-public Sampler and skip while the spine cannot translate the material yet.
+public Sampler.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pytest
 from affine_bake.aa_core import arithmetic
 from affine_bake.shader_nodes import ir
 from affine_bake.shader_nodes.nodes import noise as nz
-from affine_bake.tests.support import oracle
+from affine_bake.tests.support import cycles_check, oracle
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
@@ -120,34 +120,40 @@ def _ours(settings: dict, values: dict, coords: np.ndarray, white: bool = False)
     return color
 
 
-def _compare(scenes, settings, values, white=False):
+def _compare(scenes, settings, values, white=False, jumps=False):
+    """Relative errors (N, 3) of our points on the covered texels of every scene, after
+    cycles_check.assert_points_match (`jumps`: the settings make the noise discontinuous)."""
     errs = []
     for obj, coords, covered in scenes.values():
         _build(obj, settings, values, white)
         cycles = oracle.bake_emit(obj, resolution=RES).reshape(-1, 3).astype(np.float64)
         ours = _ours(settings, values, coords, white)
+        image = (RES, RES, 3)
+        cycles_check.assert_points_match(ours.reshape(image), cycles.reshape(image),
+                                         covered.reshape(RES, RES), 1e-4, jumps or white)
         scale = np.maximum(1.0, np.abs(cycles))
         errs.append((np.abs(ours - cycles) / scale)[covered])
     return np.concatenate(errs)
 
 
+# Hybrid Multifractal's octave loop stops where its weight falls below 0.001: a jump that
+# float32 evaluation order can move across a sample
+JUMPY_TYPES = {"HYBRID_MULTIFRACTAL"}
+
+
 @pytest.mark.parametrize("settings,values", _cases(),
                          ids=[f"{s}-{v}" for s, v in _cases()])
 def test_noise_points_match_cycles(scenes, settings, values):
-    err = _compare(scenes, settings, values)
-    bad = (err.max(axis=-1) > 1e-4).mean()
-    # float32 evaluation-order differences can flip Hybrid's weight cut-off or a
-    # Ridged fold on a handful of texels
-    assert bad <= 0.01, f"{bad:.3%} texels beyond 1e-4 (max {err.max():.2e})"
+    err = _compare(scenes, settings, values, jumps=settings.get("noise_type") in JUMPY_TYPES)
     assert np.median(err) < 1e-5
 
 
 @pytest.mark.parametrize("scale", [3.0e5, 2.0e6])
 @pytest.mark.parametrize("dims", DIMS)
 def test_noise_large_coordinates_wrap(scenes, dims, scale):
-    """fmod(p, 1e5) and the +0.5 shift at |p| >= 1e6, as in Cycles >= 4.2."""
-    err = _compare(scenes, {"noise_dimensions": dims}, {"Scale": scale, "Detail": 1.0})
-    assert (err.max(axis=-1) > 1e-4).mean() <= 0.01, err.max()
+    """fmod(p, 1e5) and the +0.5 shift at |p| >= 1e6, as in Cycles >= 4.2 (a jump at the
+    wrap)."""
+    _compare(scenes, {"noise_dimensions": dims}, {"Scale": scale, "Detail": 1.0}, jumps=True)
 
 
 @pytest.mark.parametrize("dims", DIMS)
@@ -157,16 +163,7 @@ def test_white_noise_matches_cycles(scenes, dims):
 
 
 # --------------------------------------------------------------------------- bounds
-def _methods():
-    out = []
-    for m in ("ia", "aa", "raa"):
-        try:
-            arithmetic(m)
-        except Exception:  # noqa: BLE001 - an arithmetic still being written
-            out.append(pytest.param(m, marks=pytest.mark.skip(reason=f"{m} not available")))
-        else:
-            out.append(m)
-    return out
+METHODS = ["ia", "aa", "raa"]
 
 
 BOUND_CASES = [
@@ -220,7 +217,7 @@ def _violations(method, settings, values, regions=8, per_region=8, white=False):
     return int(bad.sum()), bhi - blo
 
 
-@pytest.mark.parametrize("method", _methods())
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("settings,values", BOUND_CASES, ids=[str(c) for c in BOUND_CASES])
 def test_noise_bounds_contain_cycles(method, settings, values):
     bad, widths = _violations(method, settings, values)
@@ -228,7 +225,7 @@ def test_noise_bounds_contain_cycles(method, settings, values):
     assert np.all(np.isfinite(widths))
 
 
-@pytest.mark.parametrize("method", _methods())
+@pytest.mark.parametrize("method", METHODS)
 def test_noise_bounds_small_regions_are_tight(method):
     """Regions much smaller than a lattice cell bound far tighter than the global range."""
     bad, widths = _violations(method, {"noise_dimensions": "3D"}, {"Detail": 0.0, "Scale": 1.0},
@@ -237,7 +234,7 @@ def test_noise_bounds_small_regions_are_tight(method):
     assert np.median(widths[..., 0]) < 0.2
 
 
-@pytest.mark.parametrize("method", _methods())
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("dims", DIMS)
 def test_white_noise_bounds(method, dims):
     bad, widths = _violations(method, {"noise_dimensions": dims}, {}, white=True)
@@ -246,10 +243,6 @@ def test_white_noise_bounds(method, dims):
 
 def test_aa_tighter_than_ia_on_small_regions():
     """AA keeps the cell polynomial's correlation with the input; report the ratio."""
-    try:
-        arithmetic("aa")
-    except Exception:  # noqa: BLE001
-        pytest.skip("aa not available")
     settings, values = {"noise_dimensions": "3D"}, {"Detail": 1.0, "Scale": 1.0}
     ia_lo, ia_hi = _region_bounds("ia", settings, values, 32)
     aa_lo, aa_hi = _region_bounds("aa", settings, values, 32)
@@ -259,12 +252,6 @@ def test_aa_tighter_than_ia_on_small_regions():
 
 
 # --------------------------------------------------------------------------- api
-def _api_or_skip():
-    from affine_bake.shader_nodes.errors import BakeInputError
-
-    return BakeInputError
-
-
 @pytest.mark.parametrize("mesh", ["plane", "sphere"])
 @pytest.mark.parametrize("settings,values", [
     ({"noise_dimensions": "3D"}, {"Detail": 2.5}),
@@ -272,23 +259,12 @@ def _api_or_skip():
     ({"noise_dimensions": "2D", "noise_type": "HETERO_TERRAIN"}, {"Offset": 0.5}),
 ])
 def test_noise_through_api(mesh, settings, values):
-    from affine_bake.tests.support import cycles_check
-
-    error = _api_or_skip()
     oracle.reset_scene()
     obj = oracle.add_plane() if mesh == "plane" else oracle.add_uv_sphere()
     _build(obj, settings, values)
-    try:
-        ours, cycles, covered = cycles_check.point_errors(obj, RES)
-    except error as exc:
-        pytest.skip(f"api cannot translate the test material yet: {exc}")
-    err = np.abs(ours - cycles)[covered]
-    # the api's own coordinates may differ from Cycles' by an ulp
-    assert (err.max(axis=-1) > 1e-4).mean() <= 0.01
-    for method in ("ia", "aa", "raa"):
-        try:
-            arithmetic(method)
-        except Exception:  # noqa: BLE001
-            continue
+    ours, cycles, covered = cycles_check.point_errors(obj, RES)
+    # the api's own coordinates may differ from Cycles' by an ulp: far below 1e-4
+    cycles_check.assert_points_match(ours, cycles, covered, 1e-4, relative=False)
+    for method in METHODS:
         bad, _ = cycles_check.bound_violations(obj, method)
         assert bad == 0, method

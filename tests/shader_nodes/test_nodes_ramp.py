@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from affine_bake.shader_nodes.nodes import ramp
-from affine_bake.tests.shader_nodes.test_nodes_color import assert_matches, scene, shaped
+from affine_bake.tests.support.cycles_check import assert_matches
+from affine_bake.tests.support.scenes import node_scene as scene
+from affine_bake.tests.support.scenes import shaped
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
@@ -108,7 +110,10 @@ def curve_scene(shape, kind, handle, extend, fac=1.0):
 @pytest.mark.parametrize("handle", ["AUTO", "AUTO_CLAMPED", "VECTOR"])
 @pytest.mark.parametrize("extend", ["EXTRAPOLATED", "HORIZONTAL"])
 def test_curves_match_cycles(shape, kind, handle, extend):
-    assert_matches(curve_scene(shape, kind, handle, extend))
+    # extrapolated, the third vector curve falls from about -370 to -10000 between two
+    # texels of the sphere: a jump at the float32 sample (measured 4e-4 relative, one texel)
+    steep = kind == "ShaderNodeVectorCurve" and extend == "EXTRAPOLATED" and shape == "sphere"
+    assert_matches(curve_scene(shape, kind, handle, extend), jumps=steep)
 
 
 @pytest.mark.parametrize("kind", ["ShaderNodeRGBCurve", "ShaderNodeFloatCurve"])

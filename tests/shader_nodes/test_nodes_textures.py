@@ -1,39 +1,27 @@
 """Wave, Magic, Checker, Brick, Gradient and Image Texture against Cycles' 1-spp EMIT bake.
 
 Every case builds TexCoord → texture → Emission in bpy on a plane and a UV sphere and
-checks, through the public api.Sampler: points match Cycles within 1e-4 (texels whose
-sample sits on a discontinuity or a very steep ramp may differ, at most 1%), and the
+checks, through the public api.Sampler: points match Cycles within 1e-4 on every texel
+(where the texture jumps, 1% of texels may differ by up to the jump), and the
 aa / raa / ia bounds of 16 × 16 UV regions contain every Cycles sample.
 """
 
 from __future__ import annotations
 
-import importlib.util
-
 import bpy
 import numpy as np
 import pytest
 
-from affine_bake.tests.support import oracle
+from affine_bake.tests.support import cycles_check, oracle
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
 RES = 32  # bake resolution: point texels, and 16 × 16 regions of 2 × 2 samples for bounds
 REGIONS = 16
 TOL = 1e-4
-MAX_OFF = 0.01  # fraction of texels allowed off (discontinuities, steep ramps)
 METHODS = ("aa", "raa", "ia")
 COLORS = {"Color1": (0.9, 0.2, 0.1, 1.0), "Color2": (0.1, 0.3, 0.8, 1.0),
           "Mortar": (0.2, 0.9, 0.3, 1.0)}
-
-
-def _available(method: str) -> bool:
-    from affine_bake.aa_core import arithmetic
-    try:
-        arithmetic(method)
-    except ImportError:
-        return False
-    return True
 
 
 def _make_image(kind: str, space: str, translucent: bool = False, size=(13, 9), seed: int = 0):
@@ -73,41 +61,22 @@ def _build(mesh: str, bl_idname: str, props: dict, values: dict, out: str, coord
     return obj
 
 
-def _check(obj, tol: float = TOL) -> dict:
-    """Point mismatches and bound violations of one object against one Cycles bake."""
+def _assert_matches(obj, jumps: bool = False, tol: float = TOL, unbounded: int | dict = 0):
+    """Points within `tol` of Cycles (cycles_check.assert_points_match: where the texture
+    `jumps`, 1 % of texels may differ by up to the jump) and aa / raa / ia bounds of
+    REGIONS × REGIONS UV boxes that contain every Cycles sample."""
     from affine_bake import api
 
     sampler = api.Sampler(obj)
-    ch = sampler.channels
-    cycles = oracle.bake_emit(obj, resolution=RES)[..., :ch].astype(np.float64)
+    cycles = oracle.bake_emit(obj, resolution=RES)[..., :sampler.channels].astype(np.float64)
     covered = oracle.bake_coverage(obj, RES)
-    ours = sampler.points(oracle.bake_sample_uvs(RES)).reshape(RES, RES, ch)
-    ok = covered & ~np.isnan(ours).any(-1)
-    err = np.abs(ours - cycles).max(-1)[ok]
-    result = {"max_err": float(err.max()), "off": float((err > tol).mean()), "widths": {}}
-    edges = np.linspace(0.0, 1.0, REGIONS + 1)
-    gu, gv = np.meshgrid(edges[:-1], edges[:-1])
-    lo = np.stack([gu.ravel(), gv.ravel()], axis=1)
-    per = RES // REGIONS
+    ours = sampler.points(oracle.bake_sample_uvs(RES)).reshape(cycles.shape)
+    valid = covered & ~np.isnan(ours).any(-1)
+    cycles_check.assert_points_match(ours, cycles, valid, tol, jumps, relative=False)
     for method in METHODS:
-        if not _available(method):
-            continue
-        blo, bhi = sampler.bounds(lo, lo + 1.0 / REGIONS, method=method)
-        rl = np.repeat(np.repeat(blo.reshape(REGIONS, REGIONS, ch), per, 0), per, 1)
-        rh = np.repeat(np.repeat(bhi.reshape(REGIONS, REGIONS, ch), per, 0), per, 1)
-        bad = ((cycles < rl) | (cycles > rh) | np.isnan(rl)) & covered[..., None]
-        result[method] = int(bad.sum())
-        result["widths"][method] = bhi - blo
-    return result
-
-
-def _assert_matches(obj, max_off: float = MAX_OFF, tol: float = TOL) -> dict:
-    r = _check(obj, tol)
-    assert r["off"] <= max_off, f"{r['off']:.2%} texels off (max err {r['max_err']:.2e})"
-    for method in METHODS:
-        if method in r:
-            assert r[method] == 0, f"{method}: {r[method]} Cycles samples outside the bounds"
-    return r
+        bad, _ = cycles_check.region_violations(sampler, cycles, covered, method, REGIONS,
+                                                unbounded)
+        assert bad == 0, f"{method}: {bad} Cycles samples outside the bounds"
 
 
 MESHES = ("plane", "sphere")
@@ -121,7 +90,7 @@ GRADIENT_TYPES = ("LINEAR", "QUADRATIC", "EASING", "DIAGONAL", "RADIAL", "QUADRA
 def test_gradient_matches_cycles(mesh, kind):
     coord = "Object" if kind in ("RADIAL", "DIAGONAL") or mesh == "sphere" else None
     _assert_matches(_build(mesh, "ShaderNodeTexGradient", {"gradient_type": kind}, {}, "Fac",
-                           coord))
+                           coord), jumps=kind == "RADIAL")  # atan2's branch cut
 
 
 @pytest.mark.parametrize("mesh", MESHES)
@@ -129,7 +98,7 @@ def test_gradient_matches_cycles(mesh, kind):
 @pytest.mark.parametrize("out", ("Color", "Fac"))
 def test_checker_matches_cycles(mesh, scale, out):
     values = {"Scale": scale, "Color1": COLORS["Color1"], "Color2": COLORS["Color2"]}
-    _assert_matches(_build(mesh, "ShaderNodeTexChecker", {}, values, out, None))
+    _assert_matches(_build(mesh, "ShaderNodeTexChecker", {}, values, out, None), jumps=True)
 
 
 MAGIC_CASES = [(0, 5.0, 1.0), (1, 2.0, 0.5), (2, 5.0, 1.0), (4, 1.3, 2.0), (7, 3.0, 0.8),
@@ -140,8 +109,11 @@ MAGIC_CASES = [(0, 5.0, 1.0), (1, 2.0, 0.5), (2, 5.0, 1.0), (4, 1.3, 2.0), (7, 3
 @pytest.mark.parametrize("depth,scale,distortion", MAGIC_CASES)
 def test_magic_matches_cycles(mesh, depth, scale, distortion):
     values = {"Scale": scale, "Distortion": distortion}
+    # IA has no finite bound anywhere for depth 3 without distortion (measured: every
+    # region-channel on the plane, 672 of 768 on the sphere)
+    ia_unbounded = {"plane": 768, "sphere": 672}[mesh] if (depth, distortion) == (3, 0.0) else 0
     _assert_matches(_build(mesh, "ShaderNodeTexMagic", {"turbulence_depth": depth}, values,
-                           "Color", None))
+                           "Color", None), unbounded={"ia": ia_unbounded})
 
 
 WAVE_SHAPES = [("BANDS", "bands_direction", d) for d in ("X", "Y", "Z", "DIAGONAL")] + [
@@ -154,11 +126,10 @@ WAVE_SHAPES = [("BANDS", "bands_direction", d) for d in ("X", "Y", "Z", "DIAGONA
 def test_wave_matches_cycles(mesh, profile, wave_type, dir_prop, direction):
     props = {"wave_type": wave_type, dir_prop: direction, "wave_profile": profile}
     values = {"Scale": 2.3, "Phase Offset": 0.7}
-    _assert_matches(_build(mesh, "ShaderNodeTexWave", props, values, "Fac", None))
+    _assert_matches(_build(mesh, "ShaderNodeTexWave", props, values, "Fac", None),
+                    jumps=profile == "SAW")
 
 
-@pytest.mark.skipif(importlib.util.find_spec("affine_bake.shader_nodes.nodes.noise") is None,
-                    reason="the Noise family's fBm has not landed")
 @pytest.mark.parametrize("mesh", MESHES)
 @pytest.mark.parametrize("distortion,detail,dscale,rough", [(2.0, 2.0, 1.0, 0.5),
                                                              (5.0, 0.0, 2.5, 0.7),
@@ -193,7 +164,7 @@ def test_brick_matches_cycles(mesh, layout, inputs):
     # a smooth mortar ramps over size · smooth: Cycles' float32 coordinates (ulp ~ 2^-23 ·
     # scale) move it by up to slope · ulp, which is the tolerance such steep ramps get
     slope = 1.5 / (size * smooth) if size * smooth > 0 else 0.0
-    _assert_matches(obj, tol=max(TOL, 4.0 * slope * scale * 2.0**-23))
+    _assert_matches(obj, jumps=True, tol=max(TOL, 4.0 * slope * scale * 2.0**-23))
 
 
 IMAGE_KINDS = [("byte", "sRGB"), ("byte", "Non-Color"), ("float", "Linear Rec.709"),
@@ -212,7 +183,8 @@ def test_image_matches_cycles(mesh, interpolation, extension):
     kind = IMAGE_KINDS[(i + e) % len(IMAGE_KINDS)]  # every kind meets every option
     props = {"image": kind, "interpolation": interpolation, "extension": extension}
     coord = "Object" if mesh == "plane" else "UV"  # plane: Object coords reach outside [0, 1]
-    _assert_matches(_build(mesh, "ShaderNodeTexImage", props, {}, "Color", coord))
+    _assert_matches(_build(mesh, "ShaderNodeTexImage", props, {}, "Color", coord),
+                    jumps=interpolation == "Closest" or extension == "CLIP")
 
 
 @pytest.mark.parametrize("kind", IMAGE_KINDS)
@@ -226,7 +198,8 @@ def test_image_colour_spaces_match_cycles(kind, out):
 @pytest.mark.parametrize("interpolation", ("Closest", "Cubic"))
 def test_translucent_image_colour_is_premultiplied_like_cycles(kind, interpolation):
     props = {"image": (*kind, True), "interpolation": interpolation, "extension": "MIRROR"}
-    _assert_matches(_build("sphere", "ShaderNodeTexImage", props, {}, "Color", "UV"))
+    _assert_matches(_build("sphere", "ShaderNodeTexImage", props, {}, "Color", "UV"),
+                    jumps=interpolation == "Closest")
 
 
 @pytest.mark.parametrize("out", ("Color", "Alpha"))

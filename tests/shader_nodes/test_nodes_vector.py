@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import pytest
 
-from affine_bake.tests.shader_nodes.test_nodes_color import assert_matches, scene, shaped, sock
+from affine_bake.tests.support.cycles_check import assert_matches
+from affine_bake.tests.support.scenes import node_scene as scene
+from affine_bake.tests.support.scenes import shaped, sock
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
@@ -16,6 +18,11 @@ TRANSFORMS = [
     ((0.3, -0.2, 0.5), (0.4, -0.7, 1.1), (1.5, 0.8, -1.2)),
     ((-0.5, 0.1, 0.0), (2.5, 0.3, -0.9), (0.0, 2.0, 0.5)),  # a zero scale: safe division
 ]
+# Unbounded region-channels (of 8 × 8 × 3, measured): Normal normalises a vector range
+# through zero length; Texture divides by the zero scale (IA)
+UNBOUNDED = {(0, "NORMAL", "plane"): 12, (1, "NORMAL", "plane"): {"aa": 48, "raa": 48, "ia": 192},
+             (1, "NORMAL", "sphere"): {"aa": 24, "raa": 24, "ia": 192},
+             (1, "TEXTURE", "plane"): {"ia": 64}, (1, "TEXTURE", "sphere"): {"ia": 64}}
 
 
 @pytest.mark.parametrize("shape", ["plane", "sphere"])
@@ -30,7 +37,8 @@ def test_mapping_matches_cycles(shape, kind, loc, rot, scale):
             node.inputs[name].default_value = value
     nt.links.new(tc.outputs["Object"], node.inputs["Vector"])
     nt.links.new(node.outputs["Vector"], out)
-    assert_matches(obj)
+    transform = TRANSFORMS.index((loc, rot, scale))
+    assert_matches(obj, unbounded=UNBOUNDED.get((transform, kind, shape), 0))
 
 
 @pytest.mark.parametrize("shape", ["plane", "sphere"])

@@ -227,11 +227,13 @@ def assert_sound(meas: Measurement, methods=METHODS) -> None:
 
 
 def cycles_violations(obj, method: str, regions: int = 8, per_region: int = 4,
-                      target: str = "emit") -> tuple[int, np.ndarray]:
-    """Cycles 1-spp samples outside our bounds (tests/cycles_check.bound_violations)."""
+                      target: str = "emit", unbounded: int = 0) -> tuple[int, np.ndarray]:
+    """Cycles 1-spp samples outside our bounds (cycles_check.bound_violations; at most
+    `unbounded` region-channels may have an infinite-width bound)."""
     from affine_bake.tests.support import cycles_check
 
-    return cycles_check.bound_violations(obj, method, regions, per_region, target=target)
+    return cycles_check.bound_violations(obj, method, regions, per_region, target=target,
+                                         unbounded=unbounded)
 
 
 def peak_memory(fn, *args, **kw) -> tuple[Any, float, float]:
