@@ -306,6 +306,7 @@ def chart(name: str, plane, mat, s: api.Sampler, t1: dict, cfg: dict) -> dict:
             e = r.error[np.isfinite(r.error)]
             capped = scaling.budget_capped(r, cap)
             pts.append({"tolerance": tol, "s": dt, **_errors(r.value, ref),
+                        **_containment(r, ref, half),
                         "certified_max": st["certified_max_error"],
                         "certified_mean": float(e.mean()) if e.size else None,
                         "over_tolerance": st["pixels_over_tolerance"],
@@ -322,6 +323,7 @@ def chart(name: str, plane, mat, s: api.Sampler, t1: dict, cfg: dict) -> dict:
                     dt = time.perf_counter() - t
                     e = r.error[np.isfinite(r.error)]
                     pts.insert(0, {"tolerance": tol, "s": dt, **_errors(r.value, ref),
+                                   **_containment(r, ref, half),
                                    "certified_max": r.stats["certified_max_error"],
                                    "certified_mean": float(e.mean()) if e.size else None,
                                    "over_tolerance": r.stats["pixels_over_tolerance"],
@@ -333,15 +335,26 @@ def chart(name: str, plane, mat, s: api.Sampler, t1: dict, cfg: dict) -> dict:
     return out
 
 
+def _containment(r, ref: np.ndarray, half: np.ndarray) -> dict:
+    """Texel by texel, the certified error covers the measured one up to that texel's
+    reference error (twice |ref(k/2) - ref(k)|, + 1e-3): a global slack would be the
+    reference's worst texel (0.18 on screen, above its certified 0.0855) everywhere."""
+    measured = np.abs(r.value - ref).max(axis=-1)
+    slack = 2.0 * np.abs(half - ref).max(axis=-1) + 1e-3
+    on = np.isfinite(r.error) & np.isfinite(measured)
+    excess = measured[on] - r.error[on] - slack[on]
+    return {"bound_holds": bool((excess <= 0).all()),
+            "worst_excess": float(excess.max(initial=-np.inf)),
+            "texel_slack_median": float(np.median(slack[on])) if on.any() else None}
+
+
 def _sanity(out: dict) -> None:
-    """A certified bound must cover the measured error (up to the reference's own error)."""
-    slack = out["ref_vs_half_k"]["max_err"] * 2 + 1e-3
+    """Log every point whose certified bound does not cover its measured error."""
     for m in METHODS:
         for p in out["series"][m]:
-            p["bound_holds"] = bool(p["max_err"] <= (p["certified_max"] or 0) + slack)
             if not p["bound_holds"]:
-                log(f"  WARNING {m} tol {p['tolerance']}: measured {p['max_err']:.4g} > "
-                    f"certified {p['certified_max']:.4g} (+ slack {slack:.2g})")
+                log(f"  WARNING {m} tol {p['tolerance']}: measured error exceeds the "
+                    f"certified one by {p['worst_excess']:.3g} beyond the reference's own")
 
 
 STYLE = {"cycles": ("Cycles bake (spp)", "C7", "s"), "mc": ("MC points (spp)", "C2", "^"),
