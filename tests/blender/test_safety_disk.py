@@ -161,7 +161,6 @@ PBR_SCRIPT = textwrap.dedent("""
     import bpy
     from affine_bake.jobs import texture as jobs
     from affine_bake.tests.support import oracle
-from affine_bake.tests.support.scenes import uv_gradient_blend
     out, mode = sys.argv[1], sys.argv[2]
     oracle.reset_scene()
     obj = oracle.add_plane()
