@@ -1,4 +1,4 @@
-"""Random shader node graphs for the property tests (tests/test_random_graphs.py).
+"""Random shader node graphs for the property tests (tests/shader_nodes/test_random_graphs.py).
 
 Two generators over the same node set (every registered non-shader node type of
 `shader_nodes.registry.NODE_FUNCTIONS`, every enum option Blender offers, booleans, int and
@@ -42,6 +42,7 @@ BAD_OUTPUTS = {
 UNSUPPORTED = {
     ("ShaderNodeMix", "data_type"): {"ROTATION"},
     ("ShaderNodeAttribute", "attribute_type"): {"OBJECT", "INSTANCER", "VIEW_LAYER"},
+    ("ShaderNodeTexImage", "projection"): {"BOX", "SPHERE", "TUBE"},
 }
 SETTINGS_LIMITS = {  # int/float node settings: (min, max) drawn
     "turbulence_depth": (0, 10), "offset_frequency": (1, 4), "squash_frequency": (1, 4),
