@@ -7,6 +7,8 @@ import json
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class Link:
@@ -69,6 +71,8 @@ def _encode(obj: Any) -> Any:
         return {k: _encode(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [_encode(v) for v in obj]
+    if isinstance(obj, np.ndarray):  # e.g. an Image Texture's pixels
+        return {"$array": obj.tolist(), "dtype": str(obj.dtype)}
     return obj
 
 
@@ -76,6 +80,8 @@ def _decode(obj: Any) -> Any:
     if isinstance(obj, dict):
         if set(obj) == {"$link"}:
             return Link(*obj["$link"])
+        if set(obj) == {"$array", "dtype"}:
+            return np.asarray(obj["$array"], dtype=obj["dtype"])
         return {k: _decode(v) for k, v in obj.items()}
     if isinstance(obj, list):
         return [_decode(v) for v in obj]

@@ -105,6 +105,16 @@ def test_json_round_trip_keeps_links_and_constants():
     assert again.target == g.target
 
 
+def test_json_round_trip_keeps_arrays():
+    """Node props may hold arrays (an Image Texture's pixels): same values and dtype."""
+    g = _uv_graph("VALUE", "VALUE")
+    pixels = np.arange(24, dtype=np.float32).reshape(2, 3, 4) / 7
+    g.nodes["T"].props["pixels"] = pixels
+    again = ir.Graph.from_json(g.to_json())
+    back = again.nodes["T"].props["pixels"]
+    assert back.dtype == np.float32 and np.array_equal(back, pixels)
+
+
 def _min_graph() -> ir.Graph:
     """UV Map -> Separate XYZ -> Math Minimum(X, 0.5) -> Target (hand-built IR)."""
     g = ir.Graph(material="hand")
