@@ -267,6 +267,7 @@ def test_moderate_tilt_is_not_flagged(scene):
     assert bump.tilt_share(api.Sampler(obj, target=TARGET), (RES, RES)) == 0.0
 
 
+@pytest.mark.slow
 def test_strong_tilt_bake_warns_and_certifies(scene, tmp_path):
     obj = oracle.add_plane()
     mat = STRONG["normal_map"](obj)

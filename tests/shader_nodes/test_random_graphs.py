@@ -93,6 +93,7 @@ def assert_mostly_evaluated(counts: Counter) -> None:
     assert counts["evaluated"] >= MIN_EVALUATED * counts["drawn"], dict(counts)
 
 
+@pytest.mark.slow
 def test_random_bpy_graphs(plane):
     counts = Counter()
 
@@ -116,6 +117,7 @@ def test_random_bpy_graphs(plane):
     assert_mostly_evaluated(counts)
 
 
+@pytest.mark.slow
 def test_random_ir_graphs():
     from affine_bake import api
 
