@@ -7,19 +7,26 @@ BPY := 5.2.*
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+CORE_VENV := .venv-core
+CORE_STAMP := $(CORE_VENV)/.installed
 OPENEXR := 3.5.3
 WHEEL_PLATFORMS := manylinux_2_28_x86_64 win_amd64 macosx_11_0_arm64 macosx_10_15_x86_64
 WHEEL_PYTHONS := 311 313
 PIP := $(PY) -m pip --disable-pip-version-check -q
 
-.PHONY: demo test test-matrix bench bench-quick lint wheels extension venv clean
+.PHONY: demo test test-core test-matrix bench bench-quick lint wheels extension venv clean
 
 demo: $(STAMP)
 	$(PY) -m affine_bake demo --out demo_out
 
-test: $(STAMP) wheels
+# The bpy tests in .venv, the rest in .venv-core (no bpy): each test runs once.
+test: $(STAMP) wheels test-core
 	$(PY) -m ruff check .
-	$(PY) -m pytest tests
+	$(PY) -m pytest -m bpy tests
+
+# The pure core without bpy: proves the core needs no Blender.
+test-core: $(CORE_STAMP)
+	$(CORE_VENV)/bin/python -m pytest -m "not bpy" tests
 
 # bpy 4.5 LTS, 5.0 and 5.3, each in .venvs/<version>/, on the Blender-facing test groups.
 test-matrix: wheels
@@ -46,6 +53,14 @@ $(STAMP): pyproject.toml
 	$(PIP) install --no-deps -e .
 	touch $(STAMP)
 
+$(CORE_STAMP): pyproject.toml
+	@test -n "$(PYTHON_313)" || { echo "error: Python 3.13 is required for $(CORE_VENV)" >&2; exit 1; }
+	test -x $(CORE_VENV)/bin/python || $(PYTHON_313) -m venv $(CORE_VENV)
+	$(CORE_VENV)/bin/python -m pip --disable-pip-version-check -q install "numpy>=2" \
+	  "OpenEXR==$(OPENEXR)" pillow pytest hypothesis
+	$(CORE_VENV)/bin/python -m pip --disable-pip-version-check -q install --no-deps -e .
+	touch $(CORE_STAMP)
+
 # The OpenEXR wheels the extension bundles (Blender ships numpy, not OpenEXR).
 wheels: $(STAMP)
 	@mkdir -p wheels
@@ -59,4 +74,4 @@ extension: wheels
 	$(PY) -m affine_bake build-extension --out dist
 
 clean:
-	rm -rf $(VENV) .venvs wheels dist build demo_out .pytest_cache .ruff_cache
+	rm -rf $(VENV) .venvs $(CORE_VENV) wheels dist build demo_out .pytest_cache .ruff_cache

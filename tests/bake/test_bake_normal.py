@@ -14,6 +14,8 @@ from affine_bake.shader_nodes.errors import UnsupportedOptionError
 from affine_bake.shader_nodes.nodes import bump
 from affine_bake.tests.support import oracle
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 RES = 16
 POINT_TOL = 2e-5  # measured: <= 6.6e-6 on the sphere, <= 3.4e-7 on the plane
 TARGET = "Principled BSDF:Normal@tangent"
@@ -271,6 +273,7 @@ def test_moderate_tilt_is_not_flagged(scene):
     assert bump.tilt_share(api.Sampler(obj, target=TARGET), (RES, RES)) == 0.0
 
 
+@pytest.mark.slow
 def test_strong_tilt_bake_warns_and_certifies(scene, tmp_path):
     obj = oracle.add_plane()
     mat = STRONG["normal_map"](obj)

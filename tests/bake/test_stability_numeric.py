@@ -11,11 +11,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.shader_nodes.nodes import perlin
+from affine_bake.tests.support import stability_cases as sc
+from affine_bake.tests.support import stability_util as su
+from affine_bake.tests.support.stability_util import math, uv_components
 
-from affine_bake.tests.support import stability_cases as sc  # noqa: E402
-from affine_bake.tests.support import stability_util as su  # noqa: E402
-from affine_bake.tests.support.stability_util import math, uv_components  # noqa: E402
+pytestmark = pytest.mark.bpy
 
 FLT_MAX = float(np.finfo(np.float32).max)
 
@@ -26,6 +27,7 @@ def _sampler(build):
     return obj, su.sampler(obj)
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("name", sorted(sc.NEAR_WRAP))
 def test_noise_near_precision_wrap(name):
     """Noise at 1e5 and 1e6 (Cycles wraps coordinates with fmod(p, 1e5), +0.5 from 1e6):
@@ -38,9 +40,12 @@ def test_noise_near_precision_wrap(name):
         assert bad == 0, (name, m, bad)
 
 
-# bound width floors over boxes of 1e-6..1e-9 (measured: 2.9e-5, 3.2e-3, 0.36, 1.02):
-# every operation widens by 2^-21 relative, i.e. by ~0.05 per operation at 1e5
-WIDTH_FLOOR = {0.0: 1e-4, 1e3: 1e-2, 1e5 - 10.5: 0.5, 1e6 + 10.5: 1.03}
+# bound width floors over boxes of 1e-9 (measured: 2.92e-5, 3.16e-3, 0.362, 1.020003), 10 %
+# above: every operation widens by 2^-21 relative, i.e. by ~0.05 per operation at 1e5. At
+# 1e6 the bound is the Fac's global range, 0.5 ± 0.5·NOISE_BOUND[3] (width 1.02), and no wider
+# than that plus its outward rounding.
+WIDTH_FLOOR = {0.0: 3.2e-5, 1e3: 3.5e-3, 1e5 - 10.5: 0.4,
+               1e6 + 10.5: perlin.NOISE_BOUND[3] + 1e-5}
 
 
 @pytest.mark.parametrize("offset", sorted(WIDTH_FLOOR))
@@ -80,6 +85,7 @@ def test_zero_width_boxes_on_jumps(name):
             assert inside.all(), (name, m, w, pts[~inside.all(axis=1)][:3])
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("name", sorted(sc.LARGE_SCALE))
 def test_large_scale_factors(name):
     """Scale 1e6..1e8: far beyond the texel rate; bounds degrade to the full range of the
@@ -128,6 +134,7 @@ def test_inf_default_is_clamped_by_blender():
     assert stored[0] == FLT_MAX and np.isnan(stored[1])
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("build", [_exp100, _times_1e60, _plus_default(float("inf"))],
                          ids=["exp100u", "u*1e60", "u+inf_default"])
 def test_float32_overflow_matches_cycles(build):
@@ -136,16 +143,17 @@ def test_float32_overflow_matches_cycles(build):
     assert bad == 0
 
 
+@pytest.mark.cycles
 def test_nan_default_refused_or_matched():
+    import bpy
+
     from affine_bake.shader_nodes.errors import BakeInputError
-    from affine_bake.tests.support import oracle
+    from affine_bake.tests.support import cycles_check, oracle
 
     obj = su.fresh_plane()
     su.emit_material(obj, _plus_default(float("nan")))
     cycles = oracle.bake_emit(obj, resolution=4)
     if bpy.app.version >= (5, 2, 0):  # Cycles 5.2 reads the NaN value as 0: u + 0
-        import cycles_check
-
         u = oracle.bake_sample_uvs(4)[:, 0].reshape(4, 4)
         assert np.allclose(cycles[..., 0], u, atol=1e-6)
         ours, cyc, covered = cycles_check.point_errors(obj, resolution=4)
@@ -176,7 +184,9 @@ def _duplicate_point_curve(nt):
     return c.outputs[0]
 
 
+@pytest.mark.cycles
 def test_nan_curve_table_refused_or_matched():
+
     from affine_bake.shader_nodes.errors import BakeInputError
     from affine_bake.tests.support import oracle
 

@@ -12,12 +12,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-bpy = pytest.importorskip("bpy")
+from affine_bake.aa_core import arithmetic
+from affine_bake.tests.support import stability_cases as sc
+from affine_bake.tests.support import stability_util as su
+from affine_bake.tests.support.stability_util import math, uv_components
 
-from affine_bake.aa_core import arithmetic  # noqa: E402
-from affine_bake.tests.support import stability_cases as sc  # noqa: E402
-from affine_bake.tests.support import stability_util as su  # noqa: E402
-from affine_bake.tests.support.stability_util import math, uv_components  # noqa: E402
+pytestmark = pytest.mark.bpy
 
 # where each case is singular, in u (all cases use x = 2u - 1 or tan(3.2 u))
 SINGULAR_U = {"tan_pole": np.pi / 2 / 3.2}
@@ -48,10 +48,18 @@ def test_bounds_hold_dense_samples(case):
                 assert not unbounded.any(), f"{name} {m}"
 
 
+# region-channels (of 8 × 8 × 3) whose bound is unbounded in every method: the regions the
+# singularity runs through (measured)
+UNBOUNDED = {"divide_self": 48, "divide_zero": 48, "inverse_sqrt": 48, "log": 48,
+             "normalize_zero": 8, "pow_minus2": 48, "pow_varying": 30, "tan_pole": 24}
+
+
+@pytest.mark.cycles
 @pytest.mark.parametrize("method", su.METHODS)
 def test_cycles_samples_inside(case, method):
     name, obj, _ = case
-    bad, _ = su.cycles_violations(obj, method, regions=8, per_region=4)
+    bad, _ = su.cycles_violations(obj, method, regions=8, per_region=4,
+                                  unbounded=UNBOUNDED.get(name, 0))
     assert bad == 0, f"{name}: {bad} Cycles samples outside the {method} bounds"
 
 
@@ -210,6 +218,7 @@ def _voronoi_zero_lacunarity(dims: str, feature: str, output: str):
     return build
 
 
+@pytest.mark.cycles
 @pytest.mark.parametrize("dims,feature,output", [("2D", "F1", "Position"),
                                                  ("1D", "SMOOTH_F1", "W")])
 def test_voronoi_zero_lacunarity_matches_cycles(dims, feature, output):
