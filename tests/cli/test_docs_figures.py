@@ -26,6 +26,8 @@ PROSE_TABLES = {
     "stability.md": {"| file | what |", "| input | Cycles | Affine Bake | test |",
                      "| case | what happens | test |"},
     "README.md": {"| folder | bpy | what |"},
+    "versions.md": {"| what | versions | node / place | how handled |",
+                    "| what | versions | node | measured |"},
 }
 
 

@@ -20,7 +20,7 @@ NOT_SIDEWAYS = {("bake", "lightfield"), ("lightfield", "bake")}
 
 def _package_files() -> list[Path]:
     shipped = [p for p in ROOT.rglob("*.py") if not p.relative_to(ROOT).parts[0].startswith(
-        (".", "tests", "bench", "build", "dist", "wheels", "demo_out"))]
+        (".", "tests", "bench", "matrix", "build", "dist", "wheels", "demo_out"))]
     return sorted(shipped)
 
 
