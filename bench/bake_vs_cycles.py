@@ -10,10 +10,11 @@ over the fully covered texels. The reference is the texel box mean: Cycles at 1 
 sample at each sub-texel centre, no jitter) at k x the resolution averaged over k x k
 blocks; its own error is |ref(k/2) - ref(k)|.
 
-Cycles' multi-spp bake does not converge to that mean: Blender's bake_differentials
-(render/intern/bake.cc) hands Cycles half the per-texel UV derivative, and
-integrator_init_from_bake jitters sample > 0 uniformly by (rand - 0.5) * derivative, so
-the jitter covers only the central 1/2 x 1/2 of the texel; sample 0 sits at the centre;
+Before Blender 5.2, Cycles' multi-spp bake does not converge to that mean: Blender's
+bake_differentials (render/intern/bake.cc) hands Cycles half the per-texel UV derivative,
+and integrator_init_from_bake jitters sample > 0 uniformly by (rand - 0.5) * derivative,
+so the jitter covers only the central 1/2 x 1/2 of the texel (from 5.2 the derivative is
+whole and the jitter covers the texel); sample 0 sits at the centre;
 on a triangle seam the jitter is re-drawn until it lands in the texel-centre's triangle.
 The pixel filter (type, width) is not used by the bake kernel; ``filter_check`` measures
 both facts. The Cycles series runs with the box filter of width 1.

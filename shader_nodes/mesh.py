@@ -51,6 +51,9 @@ class MeshData:
     orco: np.ndarray | None = None  # (V, 3) undeformed positions for generated coords
     # {uv map: (L, 4)} MikkTSpace tangent (object space) and bitangent sign per corner
     tangents: dict[str, np.ndarray] = field(default_factory=dict)
+    # the bake's barycentric differentials in texels (bake.cc bake_differentials): 0.5
+    # before Blender 5.2, 1.0 from 5.2 (translate.bake_differential)
+    bake_differential: float = 0.5
 
 
 def _normalized(v: np.ndarray) -> np.ndarray:
@@ -396,17 +399,19 @@ class MeshDomain:
                       object_info: dict[str, Any] | None) -> tuple:
         """(ctx_dx, ctx_dy, dPdx, dPdy) as Cycles' bake sets up a Bump node's offsets.
 
-        Blender's bake gives half-texel barycentric differentials (bake.cc
-        bake_differentials: du_dx = 0.5 du/dx); Cycles keeps only the compact dP =
+        Blender's bake gives barycentric differentials of `data.bake_differential` texels
+        (bake.cc bake_differentials: du_dx = 0.5 du/dx before 5.2, du/dx from 5.2);
+        Cycles keeps only the compact dP =
         (|dPdx| + |dPdy|) / 2 (init_from_bake.h) and rebuilds dPdx, dPdy from it along
         make_orthonormals(Ng), and the barycentric differentials from those
         (differential_dudv_compact). So every offset point is the surface point
         P + fw dPdx (dPdy): positions, object coordinates and every interpolated attribute
         (UV, generated, normals) are read there."""
+        share = self.data.bake_differential
         tw, th = self.bump_texel
         pos = self.attributes["P"]
-        dpdx = 0.5 * tw * pos.cu[tri]
-        dpdy = 0.5 * th * pos.cv[tri]
+        dpdx = share * tw * pos.cu[tri]
+        dpdy = share * th * pos.cv[tri]
         compact = 0.5 * (np.linalg.norm(dpdx, axis=1) + np.linalg.norm(dpdy, axis=1))
         a, b = _orthonormals(self.attributes["Ng"].c0[tri])
         dx, dy = a * compact[:, None], b * compact[:, None]

@@ -171,6 +171,17 @@ PRINCIPLED_NO_CUTOFF = (5, 2, 0)
 BLACKBODY_KERNEL_MATRIX = ((5, 1, 0), (5, 3, 0))
 
 
+# Blender from which bake.cc hands Cycles whole-texel barycentric differentials (1 / A in
+# bake_differentials; 0.5 / A before): a Bump node's offsets and the multi-sample jitter
+# span twice as far (measured: 5.1.2 half, 5.2.4 whole)
+WHOLE_TEXEL_DIFFERENTIALS = (5, 2, 0)
+
+
+def bake_differential(version: tuple) -> float:
+    """The bake's ray differentials, in texels, in Blender `version`."""
+    return 1.0 if tuple(version) >= WHOLE_TEXEL_DIFFERENTIALS else 0.5
+
+
 class _Translator:
     """One translation: walks from the target socket upstream, adding nodes as reached."""
 
@@ -484,7 +495,8 @@ def _mesh_data(obj: Any, ob_eval: Any, me: Any, material: Any, uv_map: str | Non
         matrix_world=np.array(ob_eval.matrix_world, dtype=np.float64),
         texspace_location=np.array(me.texspace_location, dtype=np.float64),
         texspace_size=np.array(me.texspace_size, dtype=np.float64),
-        object_info=_object_info(obj, material), name=obj.name)
+        object_info=_object_info(obj, material), name=obj.name,
+        bake_differential=bake_differential(bpy.app.version))
 
 
 def _tangents(me: Any, uv_names: set[str], nl: int) -> dict[str, np.ndarray]:

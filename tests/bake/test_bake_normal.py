@@ -130,8 +130,14 @@ def test_pbr_job_writes_a_non_colour_normal_map(scene, tmp_path, source):
     assert certified <= (0.1 if source == "bump" else 1.0 / 64)
     planes = read_exr(figures["files"]["texture"])
     ours = np.stack([planes["R"], planes["G"], planes["B"]], axis=-1).reshape(-1, 3)
+    # The certificate is for the texel mean; the points that mean is taken of are
+    # Cycles' (checked at its sample points), averaged on two midpoint grids.
     cycles, cov = _cycles(obj, mat)
-    assert np.abs(ours[cov] - cycles[cov]).max() <= certified + 1e-6  # float32 files
+    sampler = _bump_sampler(obj)
+    assert np.abs(sampler.points(oracle.bake_sample_uvs(RES))[cov] - cycles[cov]).max() < 5e-5
+    mean, coarse = (_texel_means(sampler, n) for n in (32, 16))
+    quadrature = np.abs(mean - coarse)[cov].max()
+    assert np.abs(ours[cov] - mean[cov]).max() <= certified + quadrature + 1e-6  # float32
     image = outcome.images["normal"]
     assert image.colorspace_settings.name == "Non-Color"
     images, _ = outcome.preview_inputs()
@@ -152,6 +158,15 @@ def test_coated_normal_map_warns_that_blender_would_average_the_coat(scene, tmp_
     warning, = [w for w in outcome.stats["maps"]["normal"]["warnings"] if "Coat" in w]
     assert mat.name in warning and "Coat Weight" in warning
     assert warning in outcome.summary
+
+
+def _texel_means(sampler, n: int, res: int = RES) -> np.ndarray:
+    """(res², 3) midpoint-rule means of the sampler's points over each texel (n² each)."""
+    g = (np.arange(n) + 0.5) / (n * res)
+    offsets = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+    corners = oracle.pixel_centres(res, offset=(0.0, 0.0))
+    uv = (corners[:, None, :] + offsets[None]).reshape(-1, 2)
+    return sampler.points(uv).reshape(len(corners), n * n, -1).mean(axis=1)
 
 
 def _bump_material(obj, height: str, strength: float, distance: float, invert: bool,

@@ -10,7 +10,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import bpy
 import numpy as np
+
+from affine_bake.shader_nodes import translate
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "bench"))
@@ -58,9 +61,10 @@ def test_quick_writes_consistent_results(tmp_path):
     (row,) = res["rows"]["screen"]
     _check_row(row)
     fc = res["filter_check"]
-    # Cycles' bake kernel ignores the pixel filter and jitters over the centre half-texel.
+    # Cycles' bake kernel ignores the pixel filter and jitters over the bake's differentials:
+    # the centre half-texel before Blender 5.2, the whole texel from 5.2.
     assert fc["bh15_vs_box1_max_abs"] == 0 and fc["gauss3_vs_box1_max_abs"] == 0
-    assert fc["best_box_width"] == 0.5
+    assert fc["best_box_width"] == translate.bake_differential(bpy.app.version)
     md = (tmp_path / "bake_vs_cycles.md").read_text()
     for col in ("material", "AA wall s", "area samples/texel", "AA certified max",
                 "AA measured max", "Cycles spp needed", "Cycles wall s", "ratio"):
