@@ -54,11 +54,38 @@ class MeshData:
     # the bake's barycentric differentials in texels (bake.cc bake_differentials): 0.5
     # before Blender 5.2, 1.0 from 5.2 (translate.bake_differential)
     bake_differential: float = 0.5
+    # Cycles stores normals octahedral-packed in 2 x 16 bits (Blender 5.1+, packed_normals)
+    packed_normals: bool = False
 
 
 def _normalized(v: np.ndarray) -> np.ndarray:
     length = np.linalg.norm(v, axis=-1, keepdims=True)
     return v / np.where(length > 0, length, 1.0)
+
+
+def packed_normals(n: np.ndarray) -> np.ndarray:
+    """Unit normals (..., 3) as Cycles stores and reads them from Blender 5.1: octahedral
+    encoding in two 16-bit integers (util/types_normal.h packed_normal), float32 maths."""
+    f = np.float32
+    v = np.asarray(n, dtype=f)
+    mu = f(65535.0)
+    hmu = f(mu / f(2.0))
+    inv_l1 = f(1.0) / (np.abs(v[..., 0]) + np.abs(v[..., 1]) + np.abs(v[..., 2]) + f(1e-6))
+    vx, vy = v[..., 0] * inv_l1, v[..., 1] * inv_l1
+    wrapx = (f(1.0) - np.abs(vy)) * np.copysign(f(1.0), vx)
+    wrapy = (f(1.0) - np.abs(vx)) * np.copysign(f(1.0), vy)
+    upper = v[..., 2] >= 0
+    vx, vy = np.where(upper, vx, wrapx), np.where(upper, vy, wrapy)
+    dx = np.floor(np.clip(vx * hmu + (hmu + f(0.5)), f(0.0), mu))
+    dy = np.floor(np.clip(vy * hmu + (hmu + f(0.5)), f(0.0), mu))
+    inv_hmu = f(2.0) / mu
+    nx, ny = dx * inv_hmu - f(1.0), dy * inv_hmu - f(1.0)
+    nz = f(1.0) - np.abs(nx) - np.abs(ny)
+    t = np.maximum(-nz, f(0.0))
+    nx = nx + np.where(nx > 0, -t, t)
+    ny = ny + np.where(ny > 0, -t, t)
+    inv_len = f(1.0) / np.sqrt(nx * nx + ny * ny + nz * nz)
+    return np.stack([nx * inv_len, ny * inv_len, nz * inv_len], axis=-1).astype(np.float64)
 
 
 def corner_attributes(data: MeshData) -> dict[str, np.ndarray]:
@@ -76,7 +103,10 @@ def corner_attributes(data: MeshData) -> dict[str, np.ndarray]:
     if np.linalg.det(m3) < 0:
         ng = -ng
     normal_matrix = np.linalg.inv(m3).T
-    n = _normalized(data.corner_normal[loops] @ normal_matrix.T)
+    n_cycles = data.corner_normal[loops]  # object space, as Cycles reads them
+    if data.packed_normals:
+        n_cycles = packed_normals(_normalized(n_cycles))
+    n = _normalized(n_cycles @ normal_matrix.T)
     n = np.where(data.smooth[:, None, None], n, ng[:, None, :])
     attrs = {"P": world, "object": obj, "generated": generated, "N": n,
              "Ng": np.repeat(ng[:, None, :], 3, axis=1)}
@@ -85,12 +115,12 @@ def corner_attributes(data: MeshData) -> dict[str, np.ndarray]:
         attrs[f"uv:{name}"] = uvw
     for name, rgba in data.colors.items():
         attrs[f"color:{name}"] = rgba[loops]
-    # Object-space normal the tangent frame uses: the corner normals on smooth triangles
-    # (Cycles' unnormalised interpolation), the true normal taken to object space (M^T Ng)
-    # on flat ones (Cycles' normal map: object_inverse_normal_transform).
-    n_obj = data.corner_normal[loops]
-    attrs["N_object"] = np.where(data.smooth[:, None, None], n_obj,
-                                 (ng @ m3)[:, None, :])
+    # Object-space normal the tangent frames use: the corner normals on smooth triangles
+    # (unnormalised interpolation), the true normal taken to object space (M^T Ng) on flat
+    # ones (Cycles' normal map: object_inverse_normal_transform). "N_object" is Blender's
+    # (the bake's tangent conversion), "N_object_cycles" Cycles' copy (the Normal Map).
+    for key, n_obj in (("N_object", data.corner_normal[loops]), ("N_object_cycles", n_cycles)):
+        attrs[key] = np.where(data.smooth[:, None, None], n_obj, (ng @ m3)[:, None, :])
     for name, tan in data.tangents.items():
         attrs[f"tangent:{name}"] = tan[loops][..., :3]
         attrs[f"tangent_sign:{name}"] = tan[loops][..., 3:4]

@@ -157,6 +157,8 @@ def version_props(node: Any, version: tuple) -> dict[str, Any]:
         return {"kernel_rec709_to_rgb": any(_live(lk) for lk in temperature.links)}
     if node.bl_idname == "ShaderNodeBsdfPrincipled" and tuple(version) >= PRINCIPLED_NO_CUTOFF:
         return {"constant_emission_kept": True}
+    if node.bl_idname == "ShaderNodeNormalMap" and tuple(version) >= PACKED_NORMALS:
+        return {"unit_normal": True}
     return {}
 
 
@@ -170,6 +172,11 @@ PRINCIPLED_NO_CUTOFF = (5, 2, 0)
 # 5.2.4 do; 4.5, 5.0.1 and 5.3.1 do not)
 BLACKBODY_KERNEL_MATRIX = ((5, 1, 0), (5, 3, 0))
 
+
+# Blender from which Cycles stores normals octahedral-packed in 2 x 16 bits
+# (util/types_normal.h) and its tangent-space Normal Map normalises the interpolated normal
+# (measured: 5.0.1 neither, 5.2.4 both; the sphere tests differ from 5.1.2 on)
+PACKED_NORMALS = (5, 1, 0)
 
 # Blender from which bake.cc hands Cycles whole-texel barycentric differentials (1 / A in
 # bake_differentials; 0.5 / A before): a Bump node's offsets and the multi-sample jitter
@@ -496,7 +503,8 @@ def _mesh_data(obj: Any, ob_eval: Any, me: Any, material: Any, uv_map: str | Non
         texspace_location=np.array(me.texspace_location, dtype=np.float64),
         texspace_size=np.array(me.texspace_size, dtype=np.float64),
         object_info=_object_info(obj, material), name=obj.name,
-        bake_differential=bake_differential(bpy.app.version))
+        bake_differential=bake_differential(bpy.app.version),
+        packed_normals=tuple(bpy.app.version) >= PACKED_NORMALS)
 
 
 def _tangents(me: Any, uv_names: set[str], nl: int) -> dict[str, np.ndarray]:

@@ -38,10 +38,13 @@ def _mat_vec(m: np.ndarray, v: Vec) -> Vec:
                  for i in range(3))
 
 
-def _tangent_frame(ar: Any, ctx: Any, key: str, bake_sign: bool) -> tuple[Vec, Vec, Vec]:
+def _tangent_frame(ar: Any, ctx: Any, key: str, bake_sign: bool,
+                   unit_normal: bool = False) -> tuple[Vec, Vec, Vec]:
     """(T, B, N): interpolated object-space tangent, bitangent sign x cross(N, T), and
-    the unnormalised object-space normal. ``bake_sign``: the sign thresholded as bake.cc
-    does (< 0 -> -1, else 1); otherwise interpolated as Cycles' attribute."""
+    the object-space normal. ``bake_sign``: bake.cc's frame (its normals, the sign
+    thresholded: < 0 -> -1, else 1); otherwise Cycles' (its normals, the sign interpolated
+    as an attribute). ``unit_normal``: the interpolated normal normalised, as Cycles'
+    Normal Map from Blender 5.1 (measured: 3e-3 closer on a UV sphere), else as is."""
     if not ctx.has(key):
         raise UnsupportedOptionError(
             f"no tangents for the {key.partition(':')[2] or key[8:] or 'render'!r} UV map: "
@@ -53,7 +56,9 @@ def _tangent_frame(ar: Any, ctx: Any, key: str, bake_sign: bool) -> tuple[Vec, V
     if bake_sign:
         one = ar.const(1.0, ctx.n)
         sign = ar.select(ar.lt(sign, 0.0), -one, one)
-    n = ctx.attr("N_object")
+    n = ctx.attr("N_object" if bake_sign else "N_object_cycles")
+    if unit_normal:
+        n = tuple(ar.normalize(n))
     b = tuple(sign * c for c in _cross(n, t))
     return t, b, n
 
@@ -75,7 +80,8 @@ def normal_map(ar: Any, nd: ir.Node, inp: dict, ctx: Any) -> dict[str, Any]:
     minv_t = np.asarray(info["matrix_world_inv"], dtype=np.float64)[:3, :3].T
     if space == "TANGENT":
         uv = nd.props.get("uv_map", "")
-        t, b, n = _tangent_frame(ar, ctx, f"tangent:{uv}" if uv else "tangent", False)
+        t, b, n = _tangent_frame(ar, ctx, f"tangent:{uv}" if uv else "tangent", False,
+                                 nd.props.get("unit_normal", False))
         # Blender 5.0 applies the strength in tangent space (measured: xy scaled, z mixed
         # towards 1 by the saturated strength), not as a mix with the shading normal.
         cx, cy = color[0] * strength, color[1] * strength
