@@ -189,3 +189,27 @@ def test_bounds_contain_cycles(scene, method, make):
         nt.links.new(node.outputs[out], color)
         bad, widths = cycles_check.bound_violations(obj, method, regions=4, per_region=8)
         assert bad == 0, (out, bad)
+
+
+def test_packed_normals_follow_cycles_octahedral_16_bit_grid():
+    from affine_bake.shader_nodes.mesh import packed_normals
+
+    rng = np.random.default_rng(5)
+    n = rng.normal(size=(20000, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    packed = packed_normals(n)
+    angle = np.linalg.norm(np.cross(n, packed), axis=1)
+    assert np.abs(np.linalg.norm(packed, axis=1) - 1.0).max() < 1e-6
+    assert 1e-5 < angle.max() < 1e-4  # 16 bits per octahedral coordinate (measured 6.3e-5)
+    # +Z lands on code 32768 of 65535 in x and y: 32768 * 2 / 65535 - 1 = 1 / 65535
+    assert np.allclose(packed_normals(np.array([0.0, 0.0, 1.0]))[:2], 1.0 / 65535, rtol=1e-4)
+
+
+def test_cycles_normals_are_packed_from_blender_5_1():
+    from affine_bake.shader_nodes import translate
+
+    obj = oracle.add_uv_sphere()
+    mat, _ = _material_on(obj)
+    data = translate.extract_mesh(obj, mat)
+    assert data.packed_normals == (bpy.app.version >= (5, 1, 0))
+    assert data.bake_differential == (1.0 if bpy.app.version >= (5, 2, 0) else 0.5)
