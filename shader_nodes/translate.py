@@ -175,7 +175,7 @@ BLACKBODY_KERNEL_MATRIX = ((5, 1, 0), (5, 3, 0))
 
 # Blender from which Cycles stores normals octahedral-packed in 2 x 16 bits
 # (util/types_normal.h) and its tangent-space Normal Map normalises the interpolated normal
-# (measured: 5.0.1 neither, 5.2.4 both; the sphere tests differ from 5.1.2 on)
+# (measured: 5.0.1 neither; 5.1.2 and 5.2.4 both)
 PACKED_NORMALS = (5, 1, 0)
 
 # Blender from which bake.cc hands Cycles whole-texel barycentric differentials (1 / A in
