@@ -40,3 +40,7 @@ class Sampler(sampler.Sampler):
             bump.wrap_tangent_space(graph)
         data = translate.extract_mesh(obj, self.material, uv_map)
         super().__init__(graph, data, target, name=f"{obj.name}_{self.material.name}")
+
+    @classmethod
+    def worker_class(cls) -> type[sampler.Sampler]:
+        return sampler.Sampler  # workers have no bpy: the graph and mesh are plain data

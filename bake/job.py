@@ -18,9 +18,10 @@ import numpy as np
 
 from ..aa_core import BAKE_METHODS
 from ..shader_nodes.contract import UVSampler
-from . import outputs
+from . import outputs, tiles
 from .errorplot import error_plot
-from .refine import Leaves, Refiner, corner_cover
+from .pool import WorkerPool, resolve_jobs
+from .refine import Leaves, Refiner, RefineStats, corner_cover, grid_roots
 from .sliced import SlicedJob
 from .texels import (
     Texels,
@@ -73,6 +74,7 @@ class BakeSettings:
     chunk: int = 16384
     max_regions: int = 4_000_000
     simplify: bool = True  # tape simplification: children evaluate the pruned program
+    jobs: int | None = 1  # worker processes refining tiles (None or 0: one per core)
 
     def check(self) -> None:
         if self.method not in BAKE_METHODS:
@@ -85,6 +87,8 @@ class BakeSettings:
             raise ValueError("method 'mc' needs an explicit resolution (no bound to size by)")
         if self.png_bits not in (8, 16):
             raise ValueError("png_bits must be 8 or 16")
+        if self.jobs is not None and self.jobs < 0:
+            raise ValueError(f"jobs must be >= 0 (0: one per core), not {self.jobs}")
 
 
 def _size(resolution) -> tuple[int, int]:
@@ -111,6 +115,12 @@ class BakeJob(SlicedJob):
 
     A chunk is one batch chunk of region bounds, one chunk of MC texels or one
     finishing stage; ``progress`` and ``message`` describe where the bake is.
+
+    With ``jobs`` > 1 a refinement is split into tiles of its roots (bake.tiles) refined by
+    worker processes (bake.pool), its chunk a poll of their progress; the leaves and so
+    the texture are bit-identical to ``jobs`` 1. A refinement that would spend the
+    evaluation budget is done in this process instead (the budget is shared by all roots).
+    ``worker_pids``: every worker process this job started.
     """
 
     RUN_SLICE_S = 0.0  # bake_texture reports progress and polls cancel after every chunk
@@ -124,10 +134,20 @@ class BakeJob(SlicedJob):
         self.paths = self._paths()
         if self.paths:
             outputs.refuse_existing(self.paths, self.settings.overwrite)
+        self.jobs = resolve_jobs(self.settings.jobs)
+        self.worker_pids: list[int] = []
+        self._pool: WorkerPool | None = None
+        self._worker_peak = 0
         self._begin()
 
     # stages -----------------------------------------------------------------------
     def _work(self) -> Iterator[tuple[float, str]]:
+        try:
+            return (yield from self._stages())
+        finally:
+            self._close_pool()
+
+    def _stages(self) -> Iterator[tuple[float, str]]:
         s = self.settings
         counters = {"area_samples": 0, "point_samples": 0, "leaves": 0, "max_depth_reached": 0}
         leaves, texels, size, extra = None, None, None, {}
@@ -166,22 +186,26 @@ class BakeJob(SlicedJob):
         max_level, edge_level = (
             (int(s.max_depth) if s.max_depth is not None else _log2_ceil(s.auto_cap),) * 2
             if auto else self._levels(int(max(scale))))
-        ref = Refiner(self.sampler, s.tolerance, s.method, max_level, s.start_level,
-                      scale, s.chunk, s.max_regions, detect_edges=not auto,
-                      edge_level=edge_level, simplify=s.simplify,
-                      texel_level=None if auto else _texel_level(_size(s.resolution)))
+        kw = dict(tolerance=s.tolerance, method=s.method, max_level=max_level,
+                  start_level=s.start_level, texel_scale=scale, chunk=s.chunk,
+                  max_regions=s.max_regions, detect_edges=not auto, edge_level=edge_level,
+                  simplify=s.simplify,
+                  texel_level=None if auto else _texel_level(_size(s.resolution)))
         share = REFINE_SHARE * (0.8 if auto else 1.0)
-        yield from self._drive(ref, 0.0, share, "refining")
-        leaves = ref.leaves()
-        self._count(ref, counters)
-        extra.update(max_level=max_level, edge_level=edge_level, levels=ref.stats.levels,
-                     axis_weights=ref.uses_axis_weights, simplify=ref.uses_tapes)
+        leaves, stats = yield from self._refinement(kw, None, 0.0, share, "refining")
+        self._count(stats, counters)
+        caps = self.sampler.capabilities
+        extra.update(max_level=max_level, edge_level=edge_level, levels=stats.levels,
+                     axis_weights=caps.axis_weights, simplify=s.simplify and caps.tape)
         if auto:
             extra["detail"] = detail_report(leaves)
             self._auto_n = auto_resolution(leaves, s.auto_cap, s.auto_floor)
             leaves = yield from self._refine_edges(leaves, counters, share, extra)
         counters.update(leaves=len(leaves),
                         max_depth_reached=int(leaves.level.max()) if len(leaves) else 0)
+        self._close_pool()
+        extra["workers"] = {"jobs": resolve_jobs(s.jobs), "tiled": self.jobs > 1,
+                            "worker_peak_rss": self._worker_peak}
         return leaves
 
     def _refine_edges(self, leaves: Leaves, counters: dict, start: float, extra: dict):
@@ -192,13 +216,68 @@ class BakeJob(SlicedJob):
         _, level = self._levels(self._auto_n)
         extra["edge_level"] = level
         room = max(s.max_regions - counters["area_samples"], 0)
-        ref = Refiner(self.sampler, s.tolerance, s.method, level, s.start_level,
-                      (float(self._auto_n),) * 2, s.chunk, room, detect_edges=True,
-                      roots=(leaves.box_lo[edge], leaves.box_hi[edge], leaves.level[edge]),
-                      simplify=s.simplify, texel_level=_texel_level((self._auto_n,) * 2))
-        yield from self._drive(ref, start, REFINE_SHARE, "refining island edges")
-        self._count(ref, counters)
-        return Leaves.concat([leaves.take(~edge), ref.leaves()])
+        kw = dict(tolerance=s.tolerance, method=s.method, max_level=level,
+                  start_level=s.start_level, texel_scale=(float(self._auto_n),) * 2,
+                  chunk=s.chunk, max_regions=room, detect_edges=True, simplify=s.simplify,
+                  texel_level=_texel_level((self._auto_n,) * 2))
+        roots = (leaves.box_lo[edge], leaves.box_hi[edge], leaves.level[edge])
+        edges, stats = yield from self._refinement(kw, roots, start, REFINE_SHARE,
+                                                   "refining island edges")
+        self._count(stats, counters)
+        return Leaves.concat([leaves.take(~edge), edges])
+
+    def _refinement(self, kw: dict, roots, start: float, end: float, what: str):
+        """(leaves, RefineStats) of one refinement: in tiles on the workers when there are
+        several, else (or when it would spend the budget) in this process."""
+        if self.jobs > 1:
+            if roots is None:
+                roots = grid_roots(self.sampler, kw["start_level"], kw["max_level"])
+            done = yield from self._tiled(kw, roots, start, end, what)
+            if done is not None:
+                return done
+        ref = Refiner(self.sampler, roots=roots, **kw)
+        yield from self._drive(ref, start, end, what)
+        return ref.leaves(), ref.stats
+
+    def _tiled(self, kw: dict, roots, start: float, end: float, what: str):
+        parts = getattr(self.sampler, "worker_parts", None)
+        work = tiles.split(roots, tiles.TILES_PER_WORKER * self.jobs, kw)
+        if parts is None or len(work) < 2:
+            return None
+        total = max(sum(t.area for t in work), 1e-300)
+        run = self._workers(parts).run(work)
+        while True:
+            try:
+                area, evaluations = next(run)
+            except StopIteration as finished:
+                results = finished.value
+                break
+            if tiles.over_budget(evaluations, work):
+                return self._go_serial()
+            yield start + (end - start) * area / total, (
+                f"{what} on {self.jobs} workers: {evaluations} regions, "
+                f"{area / total:.0%} of the UV area settled")
+        if tiles.over_budget(sum(r.stats.area_samples for r in results), work, results):
+            return self._go_serial()
+        return tiles.merge(results)
+
+    def _workers(self, parts) -> WorkerPool:
+        if self._pool is None:
+            self._pool = WorkerPool(parts(), self.jobs)
+            self.worker_pids += self._pool.pids
+        return self._pool
+
+    def _go_serial(self) -> None:
+        """The budget binds: it is shared level by level by all roots, so the rest of the
+        bake refines in this process (the result is that of jobs 1)."""
+        self._close_pool()
+        self.jobs = 1
+
+    def _close_pool(self) -> None:
+        if self._pool is not None:
+            self._worker_peak = max(self._worker_peak, self._pool.peak_rss)
+            self._pool.close()
+            self._pool = None
 
     @staticmethod
     def _drive(ref: Refiner, start: float, end: float, what: str):
@@ -209,9 +288,9 @@ class BakeJob(SlicedJob):
                 f"{fraction:.0%} of the UV area settled")
 
     @staticmethod
-    def _count(ref: Refiner, counters: dict) -> None:
-        counters["area_samples"] += ref.stats.area_samples
-        counters["point_samples"] += ref.stats.point_samples
+    def _count(stats: RefineStats, counters: dict) -> None:
+        counters["area_samples"] += stats.area_samples
+        counters["point_samples"] += stats.point_samples
 
     def _aa_size(self, leaves: Leaves, extra: dict) -> tuple[int, int]:
         s = self.settings

@@ -33,6 +33,8 @@ import numpy as np
 
 from ..shader_nodes.contract import UVSampler
 
+MAX_BATCHES = 64  # levels of one refinement: the order keys' split path has 64 bits
+
 # leaf flags
 CONVERGED = 1  # bound half-width <= tolerance in every channel
 EDGE = 2  # a corner of the box is off every face (island edge): refined to max level
@@ -115,6 +117,15 @@ def root_cells(bboxes: np.ndarray, start_level: int) -> tuple[np.ndarray, np.nda
     jv, iu = np.nonzero(mask)
     lo = np.stack([iu, jv], axis=1) / n
     return lo, lo + 1.0 / n
+
+
+def grid_roots(sampler: UVSampler, start_level: int, max_level: int
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(lo, hi, level) of the root cells over the sampler's islands (level start_level,
+    capped at max_level)."""
+    start = min(start_level, max_level)
+    lo, hi = root_cells(island_bboxes(sampler), start)
+    return lo, hi, np.full((len(lo), 2), start, dtype=np.int16)
 
 
 def _cell_range(a: float, b: float, n: int) -> tuple[int, int]:
@@ -214,6 +225,8 @@ class _Batch:
     hi: np.ndarray
     level: np.ndarray
     forced: np.ndarray  # (N,) bool: FORCED inherited from the parent
+    root: np.ndarray  # (N,) int64 index of each region's root (the order key's last part)
+    path: np.ndarray  # (N,) uint64 bit k-1 set for the second half of the split into batch k
     pos: int = 0
     tape: object = None  # the parents' tapes, row per region (tape simplification)
 
@@ -250,7 +263,10 @@ class Refiner:
     from which a box lies inside one texel (power-of-two sizes); such boxes converge
     when the bound on their mean is within tolerance (when the sampler gives it).
     ``uses_axis_weights``, ``uses_tapes``, ``uses_means``: which of the sampler's
-    capabilities this refinement uses.
+    capabilities this refinement uses. ``leaf_order()`` gives each leaf's place in the
+    order this refiner emits them, the same whatever subset of the roots it refines (with
+    ``root_ids`` their indices in the whole), so refinements of parts of the roots merge
+    into exactly the leaves, in the order, of one refinement of them all.
     """
 
     sampler: UVSampler
@@ -267,6 +283,7 @@ class Refiner:
     probe_axes: bool = True  # estimate axis weights from points when the sampler has none
     simplify: bool = True  # pass each region's tape to its children (when supported)
     texel_level: tuple[int, int] | None = None
+    root_ids: np.ndarray | None = None  # (R,) the roots' indices in the order key (arange)
     stats: RefineStats = field(default_factory=RefineStats)
 
     def __post_init__(self) -> None:
@@ -276,16 +293,16 @@ class Refiner:
         self.uses_means = self.texel_level is not None and caps.mean
         self._split_tapes: list = []
         self._leaves: list[tuple] = []
+        self._orders: list[np.ndarray] = []
         self._split: list[tuple] = []
         self.edge_level = self.max_level if self.edge_level is None else self.edge_level
-        if self.roots is None:
-            start = min(self.start_level, self.max_level)
-            lo, hi = root_cells(island_bboxes(self.sampler), start)
-            level = np.full((len(lo), 2), start, dtype=np.int16)
-        else:
-            lo, hi, level = (np.asarray(x) for x in self.roots)
+        roots = (grid_roots(self.sampler, self.start_level, self.max_level) if self.roots is None
+                 else self.roots)
+        lo, hi, level = (np.asarray(x) for x in roots)
+        root = (np.arange(len(lo)) if self.root_ids is None else self.root_ids).astype(np.int64)
         self._batch: _Batch | None = _Batch(lo, hi, level.astype(np.int16),
-                                            forced=np.zeros(len(lo), dtype=bool))
+                                            forced=np.zeros(len(lo), dtype=bool), root=root,
+                                            path=np.zeros(len(lo), dtype=np.uint64))
         self.stats.root_area = float(np.prod(hi - lo, axis=1).sum())
         if not len(lo):
             self._batch = None
@@ -317,13 +334,14 @@ class Refiner:
             return
         sl = slice(b.pos, b.pos + self.chunk)
         tape = None if b.tape is None else b.tape.take(sl)
-        self._classify(b.lo[sl], b.hi[sl], b.level[sl], b.forced[sl], tape)
+        self._classify(b.lo[sl], b.hi[sl], b.level[sl], b.forced[sl], tape, b.root[sl],
+                       b.path[sl])
         b.pos += self.chunk
         if b.pos >= len(b.lo):
             self._next_level()
 
     # one chunk --------------------------------------------------------------
-    def _classify(self, lo, hi, level, forced, tape=None) -> None:
+    def _classify(self, lo, hi, level, forced, tape, root, path) -> None:
         if not len(lo):
             return
         nested = (np.all(level >= np.asarray(self.texel_level), axis=1) if self.uses_means
@@ -354,11 +372,12 @@ class Refiner:
         flags = (ok * CONVERGED | edge * EDGE | (~ok & ~can_tol) * LIMIT
                  | forced * FORCED | by_mean * MEAN).astype(np.uint8)
         chunk = _Chunk(lo, hi, level, blo, bhi, flags, cover)
-        self._keep_leaves(chunk.take(leaf))
+        self._keep_leaves(chunk.take(leaf), self._order(root[leaf], path[leaf], self.stats.levels))
         split = ~empty & ~leaf
         if split.any():
             axis = self._axes(lo[split], hi[split], level[split], half[split], w, split, ok[split])
-            self._split.append((*chunk.take(split), axis, half[split].max(axis=1)))
+            self._split.append((*chunk.take(split), axis, half[split].max(axis=1), root[split],
+                                path[split]))
             if tape is not None:
                 self._split_tapes.append(tape.take(np.flatnonzero(split)))
 
@@ -388,9 +407,19 @@ class Refiner:
         if dropped:
             self.stats.dropped_area += area
 
-    def _keep_leaves(self, parts: tuple) -> None:
+    @staticmethod
+    def _order(root, path, batch: int, budget: int = 0) -> np.ndarray:
+        """(N, 4) uint64 order keys (batch, budget, path, root) of leaves kept now: leaves
+        go batch by batch, a batch's budget-stopped parents after its leaves, and a batch
+        lists the first halves of its parents' splits, then the second halves."""
+        column = np.full(len(root), batch, dtype=np.uint64)
+        return np.stack([column, np.full_like(column, budget), path, root.astype(np.uint64)],
+                        axis=1)
+
+    def _keep_leaves(self, parts: tuple, order: np.ndarray) -> None:
         if len(parts[0]):
             self._leaves.append(parts)
+            self._orders.append(order)
             self._settle(float(np.prod(parts[1] - parts[0], axis=1).sum()))
 
     # level change ---------------------------------------------------------------
@@ -399,7 +428,7 @@ class Refiner:
         if not self._split:
             self._batch = None
             return
-        lo, hi, blo, bhi, level, flags, cover, axis, worst = (
+        lo, hi, blo, bhi, level, flags, cover, axis, worst, root, path = (
             np.concatenate(p) for p in zip(*self._split, strict=True))
         self._split = []
         tapes, self._split_tapes = self._split_tapes, []
@@ -408,13 +437,20 @@ class Refiner:
         go[np.argsort(-worst, kind="stable")[:room]] = True
         if (~go).any():  # budget spent: the parents become leaves
             self._keep_leaves((lo[~go], hi[~go], blo[~go], bhi[~go], level[~go],
-                               flags[~go] | BUDGET, cover[~go]))
+                               flags[~go] | BUDGET, cover[~go]),
+                              self._order(root[~go], path[~go], self.stats.levels - 1, 1))
         if not go.any():
             self._batch = None
             return
+        if self.stats.levels > MAX_BATCHES:
+            raise ValueError(f"refinement deeper than {MAX_BATCHES} splits (max_depth too large)")
         forced = (flags[go] & (CONVERGED | FORCED)) != 0
+        root, path = root[go], path[go]
+        second = path | np.uint64(1 << (self.stats.levels - 1))
         self._batch = _Batch(*split_boxes(lo[go], hi[go], level[go], axis[go]),
-                             forced=np.concatenate([forced, forced]))
+                             forced=np.concatenate([forced, forced]),
+                             root=np.concatenate([root, root]),
+                             path=np.concatenate([path, second]))
         if tapes:  # children inherit their parent's tape (split_boxes: [a-halves, b-halves])
             parent = type(tapes[0]).concat(tapes).take(np.flatnonzero(go))
             self._batch.tape = type(parent).concat([parent, parent])
@@ -429,3 +465,16 @@ class Refiner:
         parts = [np.concatenate(p) for p in zip(*self._leaves, strict=True)]
         self._leaves = [tuple(parts)]
         return Leaves(*parts)
+
+    def leaf_order(self) -> np.ndarray:
+        """(L, 4) uint64 order keys of ``leaves()``: sorting leaves of several refiners by
+        them (``merge_order``) gives the order of one refiner over all their roots."""
+        if not self._orders:
+            return np.zeros((0, 4), dtype=np.uint64)
+        self._orders = [np.concatenate(self._orders)]
+        return self._orders[0]
+
+
+def merge_order(keys: np.ndarray) -> np.ndarray:
+    """The permutation that sorts leaves by their ``Refiner.leaf_order`` keys."""
+    return np.lexsort(keys.T[::-1])

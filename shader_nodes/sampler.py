@@ -60,6 +60,7 @@ class Sampler:
     def __init__(self, graph: ir.Graph, data: mesh.MeshData, target: str | None = None,
                  name: str | None = None):
         self.graph = graph
+        self.data = data
         self.program = compile_graph(graph)
         self.domain = mesh.MeshDomain(data)
         sink = graph.nodes.get(graph.target.node) if graph.target else None
@@ -74,6 +75,27 @@ class Sampler:
                    target: str | None = None) -> Sampler:
         """A sampler over a plain graph and mesh, e.g. a JSON-stored graph."""
         return Sampler(graph, data, target)
+
+    @classmethod
+    def worker_class(cls) -> type[Sampler]:
+        """The bpy-free class that rebuilds this sampler in a worker process."""
+        return cls
+
+    def worker_parts(self) -> tuple:
+        """Plain data that ``from_worker_parts`` rebuilds this sampler from in another
+        process (graph, mesh arrays and image pixels pickle; the compiled program is
+        rebuilt there)."""
+        return (self.worker_class(), self.graph, self.data, self.target, self.name,
+                self.domain.bump_texel, self.simplify)
+
+    @staticmethod
+    def from_worker_parts(parts: tuple) -> Sampler:
+        """The sampler ``worker_parts`` describes."""
+        cls, graph, data, target, name, bump_texel, simplify = parts
+        sampler = cls(graph, data, target, name)
+        sampler.set_texel_size(bump_texel)
+        sampler.simplify = simplify
+        return sampler
 
     def _setup(self) -> None:
         self.simplifier = Simplifier(self.program)

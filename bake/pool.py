@@ -1,0 +1,204 @@
+"""Worker processes that refine tiles (bake.tiles) of a bake in parallel.
+
+Workers are started with the spawn method (a fresh interpreter: it works the same inside
+Blender's UI, `blender -b`, and the bpy module, on Linux, Windows and macOS) and import
+only the bpy-free core. They are not started by importing this module by name: inside
+Blender the package is `bl_ext.<repo>.affine_bake`, which a fresh interpreter cannot
+import, so each worker runs the script `_worker_boot.py`, which makes the package
+importable under the parent's name and calls `serve`. The sampler travels as plain data
+(`Sampler.worker_parts`: IR graph, mesh arrays, image pixels) and is rebuilt once per worker.
+
+`WorkerPool.run(tiles)` is a generator: it hands tiles to idle workers, yields the merged
+progress while they work (polling with a short timeout, so a modal operator stays
+responsive) and returns the results in tile order. An error in a worker, a worker that
+dies, `close()` (cancel) or the parent process ending stop every worker at once.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import pickle
+import runpy
+import signal
+import sys
+import threading
+import traceback
+import types
+from collections.abc import Iterator
+from contextlib import contextmanager
+from multiprocessing.connection import wait
+from pathlib import Path
+
+from . import tiles as tiles_mod
+from .tiles import Tile, TileResult
+
+BOOT = Path(__file__).with_name("_worker_boot.py")
+POLL_S = 0.05  # the longest `run` waits for a worker before yielding
+STOP_S = 0.5   # how long a stopping worker may take before it is killed
+PACKAGE = __name__.rpartition(".bake.")[0]  # "affine_bake" or "bl_ext.<repo>.affine_bake"
+
+
+def resolve_jobs(jobs: int | None) -> int:
+    """Worker processes for `jobs`: None or 0 means one per core."""
+    return int(jobs) if jobs else max(1, os.cpu_count() or 1)
+
+
+class WorkerError(RuntimeError):
+    """A worker process failed; the message says which tile and why."""
+
+
+class WorkerPool:
+    """`workers` processes holding the sampler `parts`; see the module doc."""
+
+    def __init__(self, parts: tuple, workers: int) -> None:
+        ctx = multiprocessing.get_context("spawn")
+        payload = pickle.dumps(parts, protocol=pickle.HIGHEST_PROTOCOL)
+        self._procs: list = []
+        self._conns: list = []
+        self.peak_rss = 0
+        self.bpy_loaded = False
+        try:
+            with _bare_main():
+                for _ in range(workers):
+                    mine, theirs = ctx.Pipe()
+                    proc = ctx.Process(
+                        target=runpy.run_path, args=(str(BOOT),), daemon=True,
+                        kwargs={"run_name": "__affine_bake_worker__", "init_globals": {
+                            "WORKER": {"package": PACKAGE, "folder": str(BOOT.parent.parent),
+                                       "conn": theirs, "parts": payload}}})
+                    proc.start()
+                    theirs.close()
+                    self._procs.append(proc)
+                    self._conns.append(mine)
+        except BaseException:
+            self.close()
+            raise
+        self.pids = [p.pid for p in self._procs]
+        self._ready: set[int] = set()
+
+    def run(self, tiles: list[Tile]) -> Iterator[tuple[float, int]]:
+        """Refine every tile; yields (settled area, region evaluations) summed over the
+        tiles; returns the TileResults in tile order. WorkerError when a worker fails."""
+        queue = list(range(len(tiles)))[::-1]
+        busy: dict[int, int] = {}  # worker -> tile
+        shown: dict[int, tuple[float, int]] = {}
+        results: list[TileResult | None] = [None] * len(tiles)
+        left = len(tiles)
+        while left:
+            for w in sorted(self._ready - set(busy)):
+                if not queue:
+                    break
+                busy[w] = queue.pop()
+                self._conns[w].send(tiles[busy[w]])
+            for w in self._wait():
+                kind, tile, body = self._receive(w, busy.get(w))
+                if kind == "ready":
+                    self._ready.add(w)
+                elif kind == "progress":
+                    shown[tile] = body
+                else:  # done
+                    results[tile] = body
+                    shown[tile] = (tiles[tile].area, body.stats.area_samples)
+                    self.peak_rss = max(self.peak_rss, body.peak_rss)
+                    self.bpy_loaded |= body.bpy_loaded
+                    del busy[w]
+                    left -= 1
+            yield (sum(a for a, _ in shown.values()), sum(n for _, n in shown.values()))
+        return results
+
+    def _wait(self) -> list[int]:
+        """Workers with a message (or that ended) within POLL_S."""
+        ready = wait(self._conns + [p.sentinel for p in self._procs], timeout=POLL_S)
+        hit = {i for i, c in enumerate(self._conns) if c in ready}
+        ended = {i for i, p in enumerate(self._procs) if p.sentinel in ready}
+        return sorted(hit | {i for i in ended if not self._conns[i].poll()})
+
+    def _receive(self, w: int, tile: int | None) -> tuple:
+        try:
+            kind, body = self._conns[w].recv()
+        except (EOFError, OSError):
+            self._procs[w].join(STOP_S)
+            code = self._procs[w].exitcode
+            raise WorkerError(f"bake worker {self.pids[w]} ended unexpectedly (exit code "
+                              f"{code}{', out of memory?' if code in (-9, 137) else ''})"
+                              ) from None
+        if kind == "error":
+            error, text = body
+            where = f"refining tile {tile}" if tile is not None else "starting"
+            raise error from WorkerError(f"bake worker {self.pids[w]} failed {where}:\n{text}")
+        return kind, tile, body
+
+    def close(self) -> None:
+        """Stop every worker (at most about STOP_S each) and reap it: none stays behind."""
+        for conn in self._conns:
+            conn.close()
+        for proc in self._procs:
+            if proc.is_alive():
+                proc.terminate()
+        for proc in self._procs:
+            proc.join(STOP_S)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+        self._procs, self._conns = [], []
+
+
+@contextmanager
+def _bare_main():
+    """Spawn re-imports the parent's __main__ in every worker (a user's script, Blender's,
+    `python -m affine_bake` itself), which would run it again and load bpy: workers start
+    from an empty one."""
+    main = sys.modules["__main__"]
+    sys.modules["__main__"] = types.ModuleType("__main__")
+    try:
+        yield
+    finally:
+        sys.modules["__main__"] = main
+
+
+# the worker side ------------------------------------------------------------------------
+def serve(conn, payload: bytes) -> None:
+    """A worker's life: rebuild the sampler, then refine the tiles it is sent until its
+    connection closes; an error is sent back and ends the worker."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C cancels through the parent
+    _exit_with_parent()
+    from ..shader_nodes.sampler import Sampler
+
+    try:
+        sampler = Sampler.from_worker_parts(pickle.loads(payload))
+        conn.send(("ready", None))
+        while True:
+            try:
+                tile = conn.recv()
+            except (EOFError, OSError):
+                return
+            result = tiles_mod.refine(sampler, tile,
+                                      lambda area, n: conn.send(("progress", (area, n))))
+            conn.send(("done", result))
+    except Exception as exc:  # sent to the parent, which raises it
+        try:
+            conn.send(("error", (_picklable(exc), traceback.format_exc())))
+        except (OSError, EOFError):
+            pass
+
+
+def _picklable(exc: Exception) -> Exception:
+    try:
+        pickle.loads(pickle.dumps(exc))
+        return exc
+    except Exception:
+        return WorkerError(f"{type(exc).__name__}: {exc}")
+
+
+def _exit_with_parent() -> None:
+    """End this worker as soon as its parent is gone (Blender closed or killed)."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch():
+        parent.join()
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
