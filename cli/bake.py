@@ -23,6 +23,9 @@ def add_parser(sub) -> None:
     bake.add_argument("--samples", type=int, default=16, help="samples per texel for mc")
     bake.add_argument("--max-depth", type=int, default=14)
     bake.add_argument("--margin", type=int, default=16)
+    bake.add_argument("--jobs", type=int, default=0,
+                      help="worker processes refining tiles in parallel (default 0: one per "
+                           "core; 1: in this process)")
     bake.add_argument("--uv-map", help="UV map to bake into (default: the active render one)")
     bake.add_argument("--out", required=True, help="output folder")
     bake.add_argument("--overwrite", action="store_true", help="replace existing outputs")
@@ -59,7 +62,7 @@ def request_from_args(args: argparse.Namespace):
         resolution=parse_resolution(args.resolution), tolerance=args.tolerance,
         method=args.method, samples=args.samples, max_depth=args.max_depth,
         margin=args.margin, out_dir=str(Path(args.out).resolve()), overwrite=args.overwrite,
-        uv_map=args.uv_map,
+        uv_map=args.uv_map, jobs=args.jobs,
     ))
 
 

@@ -34,20 +34,34 @@ BYTES_KEPT_PER_TEXEL_CHANNEL = 3 * 8  # a finished map held for its image (no ou
 MEMORY_SHARE = 0.95  # refuse a bake whose estimate exceeds this share of the free memory
 # (the estimate is itself ~6-9 % over the measured peaks, so this leaves ~10 % spare)
 AUTO_CAP = 4096  # BakeSettings.auto_cap: the size an "auto" bake may reach
+# Peak resident memory of one bake worker process (bake.pool): the interpreter, numpy and
+# the core (40 MiB) plus the sampler's chunked region evaluations; measured 271-307 MiB on
+# 64²-256² bakes of the benchmark materials (bench/bench_jobs.py, docs/data/jobs.json).
+WORKER_BYTES = 320 << 20
 
 
 def memory_estimate(resolution: int | str, channels: int, samples: int = 0,
-                    kept_maps: int = 0) -> int:
+                    kept_maps: int = 0, workers: int = 0) -> int:
     """Bytes a bake at `resolution` needs at its peak (auto: the cap), above Blender's own.
 
     `samples` per texel for method mc; `kept_maps` finished maps of a PBR set held in memory
-    until the set is done (only without an output folder: otherwise they are on disk).
+    until the set is done (only without an output folder: otherwise they are on disk);
+    `workers` processes refining tiles (bake.pool), each up to WORKER_BYTES.
     """
     n = AUTO_CAP if resolution == "auto" else int(resolution)
     per_texel = (BYTES_PER_TEXEL + channels * (BYTES_PER_TEXEL_CHANNEL
                  + samples * BYTES_PER_MC_SAMPLE_CHANNEL + kept_maps
                  * BYTES_KEPT_PER_TEXEL_CHANNEL))
-    return n * n * per_texel
+    return n * n * per_texel + workers * WORKER_BYTES
+
+
+def workers_that_fit(jobs: int, need: int, have: int) -> int:
+    """The most of `jobs` worker processes (at least 1: in this process) that fit beside a
+    bake needing `need` bytes in `have` bytes of free memory."""
+    if jobs <= 1:
+        return jobs
+    room = int(MEMORY_SHARE * have) - need
+    return max(1, min(jobs, room // WORKER_BYTES))
 
 
 def available_memory() -> int:

@@ -19,9 +19,10 @@ import numpy as np
 from .. import api
 from ..bake import BakeJob, BakeSettings, SlicedJob
 from ..bake import outputs as bake_outputs
+from ..bake.pool import resolve_jobs
 from ..shader_nodes.errors import BakeInputError
 from .base import JobOutcome, check_out_folder, refuse_existing, safe_name
-from .request import Request, scene_fields
+from .request import MAX_RESOLUTION, Request, scene_fields
 from .scene import (
     AUTO_CAP,
     MEMORY_SHARE,
@@ -29,6 +30,7 @@ from .scene import (
     bake_material,
     find_object,
     memory_estimate,
+    workers_that_fit,
 )
 
 PRINCIPLED = "ShaderNodeBsdfPrincipled"
@@ -55,6 +57,13 @@ class BakeRequest(Request):
     max_depth: int | None = None
     margin: int = 16
     pack: bool = False  # pack the image datablocks into the .blend instead of linking files
+    jobs: int = 0  # worker processes refining tiles of a map; 0: one per core
+
+    def validate(self, flag: str = "", max_resolution: int | None = MAX_RESOLUTION) -> None:
+        super().validate(flag, max_resolution)
+        if not (isinstance(self.jobs, int) and self.jobs >= 0):
+            raise BakeInputError(f"{flag}jobs must be a number of processes >= 0 (0: one per "
+                                 f"core), not {self.jobs!r}")
 
 
 def request_from_scene(scene: bpy.types.Scene, obj: bpy.types.Object) -> BakeRequest:
@@ -63,7 +72,7 @@ def request_from_scene(scene: bpy.types.Scene, obj: bpy.types.Object) -> BakeReq
     return BakeRequest(**scene_fields(scene, obj),
                        target=s.socket if s.target == "socket" else s.target,
                        samples=s.mc_samples, max_depth=s.max_depth, margin=s.margin,
-                       pack=s.pack_images)
+                       pack=s.pack_images, jobs=s.jobs)
 
 
 def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
@@ -148,7 +157,8 @@ class TextureBakeJob(SlicedJob):
         kw = {"samples": r.samples if r.method == "mc" else 0,
               "kept_maps": len(self.maps) - 1 if r.out_dir is None else 0}
         need, have = memory_estimate(r.resolution, channels, **kw), available_memory()
-        if need <= MEMORY_SHARE * have:
+        if need <= MEMORY_SHARE * have:  # as many workers as fit beside the bake itself
+            self.jobs = workers_that_fit(resolve_jobs(r.jobs), need, have)
             return
         n = AUTO_CAP if r.resolution == "auto" else int(r.resolution)
         fits = n
@@ -221,7 +231,7 @@ class TextureBakeJob(SlicedJob):
         return BakeSettings(resolution=r.resolution, tolerance=r.tolerance, method=r.method,
                             max_depth=r.max_depth, margin=r.margin, out_dir=r.out_dir,
                             overwrite=r.overwrite, name=self._file_stem(stem),
-                            samples=r.samples)
+                            samples=r.samples, jobs=self.jobs)
 
     def _constant_map(self, stem: str) -> bool:
         """A PBR input whose bound over the whole UV domain is within the tolerance is

@@ -20,6 +20,7 @@ def draw_bake_panel(layout, context) -> None:
     else:
         col.prop(settings, "tolerance")
         col.prop(settings, "max_depth")
+        col.prop(settings, "jobs")
     row = col.row(align=True)
     row.prop(settings, "auto_resolution", text="Auto")
     sub = row.row(align=True)

@@ -1,0 +1,126 @@
+"""Texture bakes on worker processes (bake.pool): the same bytes as one process, no bpy in
+the workers, and no worker left after a cancel or a worker's error."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import pytest
+
+from affine_bake import api
+from affine_bake.bake import BakeJob, bake_texture, outputs, tiles
+from affine_bake.bake.pool import WorkerPool
+from affine_bake.bake.refine import grid_roots
+from affine_bake.jobs.texture import TextureBakeJob
+from affine_bake.tests.support import oracle
+from affine_bake.tests.support.failing import FAILURE_TEXT, FailingSampler
+from affine_bake.tests.support.scenes import texture_request
+
+
+def noise_plane(scale: float = 4.0, detail: float = 2.0):
+    """A plane whose emission is Noise Texture colour over UV (costly to certify)."""
+    obj = oracle.add_plane()
+    mat, colour = oracle.emission_material("Noisy")
+    nt = mat.node_tree
+    coords = nt.nodes.new("ShaderNodeTexCoord")
+    noise = nt.nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = scale
+    noise.inputs["Detail"].default_value = detail
+    nt.links.new(coords.outputs["UV"], noise.inputs["Vector"])
+    nt.links.new(noise.outputs["Color"], colour)
+    obj.data.materials.append(mat)
+    return obj
+
+
+def gone(pids: list[int]) -> bool:
+    """Whether none of the processes exists any more (exited and reaped)."""
+    for pid in pids:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            continue
+        return False
+    return True
+
+
+@pytest.mark.parametrize("resolution", [32, "auto"])
+def test_two_workers_bake_the_same_bytes_as_one_process(scene, tmp_path, resolution):
+    obj = noise_plane()
+    files, outcomes = {}, {}
+    for jobs in (1, 2):
+        out = tmp_path / f"jobs{jobs}"
+        job = TextureBakeJob(texture_request(obj, out, jobs=jobs, resolution=resolution,
+                                             tolerance=1 / 32, margin=2))
+        outcomes[jobs] = job.run()
+        assert outcomes[jobs].error is None
+        files[jobs] = outcomes[jobs].stats["files"]
+    assert outcomes[2].stats["workers"]["tiled"] and not outcomes[1].stats["workers"]["tiled"]
+    for key in ("area_samples", "leaves", "resolution", "certified_max_error"):
+        assert outcomes[1].stats[key] == outcomes[2].stats[key]
+    for key in ("texture", "bounds", "png", "error_plot"):
+        one, two = (open(files[j][key], "rb").read() for j in (1, 2))
+        assert one == two, key
+    for key in ("texture", "bounds"):
+        a, b = outputs.read_exr(files[1][key]), outputs.read_exr(files[2][key])
+        assert a.keys() == b.keys()
+        for plane in a:
+            assert np.array_equal(a[plane], b[plane], equal_nan=True)
+
+
+def test_workers_never_load_bpy_and_end_when_closed(scene):
+    obj = noise_plane()
+    sampler = api.Sampler(obj, "emit")
+    sampler.set_texel_size((1 / 16, 1 / 16))
+    kw = dict(tolerance=1 / 32, method="aa", max_level=5, start_level=3,
+              texel_scale=(16.0, 16.0), max_regions=10**6)
+    work = tiles.split(grid_roots(sampler, 3, 5), 4, kw)
+    pool = WorkerPool(sampler.worker_parts(), 2)
+    try:
+        run = pool.run(work)
+        while True:
+            try:
+                next(run)
+            except StopIteration as done:
+                results = done.value
+                break
+    finally:
+        pool.close()
+    assert gone(pool.pids)
+    assert len(results) == 4 and not any(r.bpy_loaded for r in results)
+    assert not pool.bpy_loaded and pool.peak_rss > 0
+    leaves, stats = tiles.merge(results)
+    assert stats.area_samples > 4 and len(leaves) > 4
+
+
+def test_cancel_mid_bake_ends_every_worker_within_a_second(scene, tmp_path):
+    obj = noise_plane(scale=12.0, detail=6.0)
+    job = TextureBakeJob(texture_request(obj, tmp_path, jobs=2, resolution=64,
+                                         tolerance=1 / 256))
+    deadline = time.monotonic() + 60
+    while "workers" not in job.message:  # tiles are being refined
+        assert not job.step(0.05) and time.monotonic() < deadline
+    for _ in range(5):
+        job.step(0.05)
+    pids = list(job._job.worker_pids)
+    assert len(pids) == 2 and not gone(pids)
+    start = time.monotonic()
+    job.cancel()
+    assert time.monotonic() - start < 1.0
+    assert gone(pids)
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_failing_worker_gives_one_error_and_leaves_no_process(scene):
+    obj = noise_plane()
+    base = api.Sampler(obj, "emit")
+    sampler = FailingSampler(base.graph, base.data, "emit")
+    job = BakeJob(sampler, resolution=32, tolerance=1 / 32, jobs=2)
+    with pytest.raises(RuntimeError, match=FAILURE_TEXT) as failure:
+        job.run()
+    assert "bake worker" in str(failure.value.__cause__)
+    assert FAILURE_TEXT in str(failure.value.__cause__)  # the worker's traceback
+    assert len(job.worker_pids) == 2 and gone(job.worker_pids)
+    with pytest.raises(RuntimeError, match=FAILURE_TEXT):  # as in one process
+        bake_texture(sampler, 32, tolerance=1 / 32, jobs=1)
