@@ -352,6 +352,21 @@ def stability_md(section: str, index: int) -> str:
             + f"\n`stability_measure.py {section}`, {_load_note(sec['machine'])}.\n")
 
 
+def jobs_md(res: dict) -> str:
+    """bench/bench_jobs.py: seconds per bake and paired speed-up for each job count."""
+    rows = []
+    for jobs, times in sorted(res["seconds"].items(), key=lambda kv: int(kv[0])):
+        ratios = ", ".join(f"{r:.2f}" for r in res["paired_speedup"][jobs])
+        rows.append([jobs, " / ".join(f"{t:.1f}" for t in times), ratios,
+                     f"{res['median_speedup'][jobs]:.2f}×"])
+    head = ["jobs", "seconds per bake (rounds)", "paired speed-ups", "median"]
+    note = (f"\n{res['material']} {res['resolution']}², tolerance "
+            f"1/{round(1 / res['tolerance'])}, {res['pairs']} alternating rounds, "
+            f"{res['cpu_count']} cores shared with other engineers' runs "
+            f"({res['machine']['date'][:10]}); textures bit-identical across job counts.\n")
+    return _table(head, rows) + note
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "aa_core": lambda: aa_core_md(load("aa_core")),
     "table1": lambda: table1_md(load("table1")),
@@ -366,6 +381,7 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "lightfield_memory": lambda: lightfield_memory_md(load("lightfield")),
     "lightfield_cycles": lambda: lightfield_cycles_md(load("lightfield")),
     "memory": lambda: memory_md(load("memory")),
+    "jobs": lambda: jobs_md(load("jobs")),
 }
 # the tables of stability_measure.py's sections that docs/stability.md shows
 STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap", 0),
@@ -374,7 +390,7 @@ STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap"
 BLOCKS.update({f"stability-{sec}-{i}": (lambda sec=sec, i=i: stability_md(sec, i))
                for sec, i in STABILITY})
 DATA_FILES = ("aa_core", "table1", "bake_vs_cycles", "noise", "tape", "demo", "lightfield",
-              "memory", "stability")
+              "memory", "stability", "jobs")
 
 
 def blocks(text: str) -> list[tuple[str, str]]:
