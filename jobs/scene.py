@@ -36,8 +36,8 @@ MEMORY_SHARE = 0.95  # refuse a bake whose estimate exceeds this share of the fr
 AUTO_CAP = 4096  # BakeSettings.auto_cap: the size an "auto" bake may reach
 # Peak resident memory of one bake worker process (bake.pool): the interpreter, numpy and
 # the core (40 MiB) plus the sampler's chunked region evaluations; measured 271-307 MiB on
-# 64²-256² bakes of the benchmark materials (bench/bench_jobs.py, docs/data/jobs.json).
-WORKER_BYTES = 320 << 20
+# 32²-256² bakes of screen and wood, 362 MiB on wood 128² (docs/data/jobs.json).
+WORKER_BYTES = 400 << 20
 
 
 def memory_estimate(resolution: int | str, channels: int, samples: int = 0,
