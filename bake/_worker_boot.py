@@ -37,4 +37,5 @@ def main(worker: dict) -> None:
     pool.serve(worker["conn"], worker["parts"])
 
 
-main(globals()["WORKER"])
+if "WORKER" in globals():  # run by the pool; importing this module does nothing
+    main(globals()["WORKER"])

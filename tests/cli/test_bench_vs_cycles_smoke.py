@@ -14,9 +14,9 @@ import bpy
 import numpy as np
 import pytest
 
-pytestmark = [pytest.mark.bpy, pytest.mark.cycles, pytest.mark.slow]
-
 from affine_bake.shader_nodes import translate
+
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles, pytest.mark.slow]
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "bench"))
