@@ -47,23 +47,11 @@ FULL_VIEWS, FULL_RES = 17 * 17, 1024
 # --------------------------------------------------------------------------- scene
 def build_scene(grid_n: int, baseline: float = 0.05):
     """The benchmark scene in the current bpy session; returns (scene, obj, mat)."""
-    import bpy
 
-    from affine_bake.tests.support import oracle
+    from affine_bake.tests.support import oracle, scenes
 
-    oracle.reset_scene()
-    sc = bpy.context.scene
-    obj = oracle.add_plane(2.0)
+    sc, obj, mat, _ = scenes.light_field_scene(oracle.glossy_patch_shader, grid_n, baseline)
     obj.name = "LFPlane"
-    mat = bpy.data.materials.new("LF")
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
-    nt.links.new(oracle.glossy_patch_shader(nt).outputs[0], out.inputs["Surface"])
-    obj.data.materials.append(mat)
-    oracle.add_light_field_rig()
     return sc, obj, mat
 
 

@@ -24,54 +24,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import record  # noqa: E402
 from common import log, machine  # noqa: E402
 
-from affine_bake import api  # noqa: E402
 from affine_bake.bake import bake_texture  # noqa: E402
-from affine_bake.tests.support import oracle  # noqa: E402
+from affine_bake.tests.support import oracle, scenes  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 FACTORS = ("step", "checker", "none")
 
 
-def tape_material(factor: str) -> api.Sampler:
-    """The benchmark plane with Mix(factor, Voronoi distance, Magic), or Magic alone."""
-    oracle.reset_scene()
-    obj = oracle.add_plane()
-    mat, colour = oracle.emission_material(f"Tape_{factor}")
-    nt = mat.node_tree
-    tc = nt.nodes.new("ShaderNodeTexCoord")
-    mag = nt.nodes.new("ShaderNodeTexMagic")
-    mag.inputs["Scale"].default_value = 0.7
-    nt.links.new(tc.outputs["UV"], mag.inputs["Vector"])
-    if factor == "none":
-        nt.links.new(mag.outputs["Color"], colour)
-    else:
-        vor = nt.nodes.new("ShaderNodeTexVoronoi")
-        vor.inputs["Scale"].default_value = 2.0
-        nt.links.new(tc.outputs["UV"], vor.inputs["Vector"])
-        mix = nt.nodes.new("ShaderNodeMix")
-        mix.data_type = "RGBA"
-        if factor == "checker":
-            fac = nt.nodes.new("ShaderNodeTexChecker")
-            fac.inputs["Scale"].default_value = 4.0
-            nt.links.new(tc.outputs["UV"], fac.inputs["Vector"])
-            nt.links.new(fac.outputs["Fac"], mix.inputs["Factor"])
-        else:
-            sep = nt.nodes.new("ShaderNodeSeparateXYZ")
-            gt = nt.nodes.new("ShaderNodeMath")
-            gt.operation = "GREATER_THAN"
-            gt.inputs[1].default_value = 0.37
-            nt.links.new(tc.outputs["UV"], sep.inputs["Vector"])
-            nt.links.new(sep.outputs["X"], gt.inputs[0])
-            nt.links.new(gt.outputs["Value"], mix.inputs["Factor"])
-        nt.links.new(vor.outputs["Distance"], mix.inputs["A"])
-        nt.links.new(mag.outputs["Color"], mix.inputs["B"])
-        nt.links.new(mix.outputs["Result"], colour)
-    obj.data.materials.append(mat)
-    return api.Sampler(obj)
-
-
 def one_bake(factor: str, simplify: bool, res: int, max_regions: int) -> dict:
-    s = tape_material(factor)
+    oracle.reset_scene()
+    s = scenes.tape_material(factor)
     t = time.process_time()
     r = bake_texture(s, resolution=res, method="aa", tolerance=1 / 256, margin=0,
                      simplify=simplify, max_regions=max_regions)

@@ -9,7 +9,6 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
-import bpy
 import materials as M
 import numpy as np
 
@@ -181,25 +180,12 @@ def tolerance(cfg: dict, costs: dict, log: Log) -> dict:
 # --------------------------------------------------------------------------- light field
 def _lf_scene(grid_n: int):
     """Plane with oracle.glossy_patch_shader (mostly Diffuse, a GGX 0.3 patch where
-    u, v > 0.75; the scene of bench_lightfield.py); a Sun; the camera of
-    tests/test_lightfield_cycles.py; black world."""
-    from affine_bake.lightfield import camera_plane
+    u, v > 0.75; the scene of bench_lightfield.py); a Sun; the camera of the light-field
+    tests; black world."""
+    from affine_bake.tests.support import scenes
 
-    oracle.reset_scene()
-    sc = bpy.context.scene
-    obj = oracle.add_plane(2.0)
-    mat = bpy.data.materials.new("LF")
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
-    mix = oracle.glossy_patch_shader(nt)
-    nt.links.new(mix.outputs[0], out.inputs["Surface"])
-    obj.data.materials.append(mat)
-    oracle.add_light_field_rig()
-    grid = camera_plane.grid_from_scene(sc, target=obj, num_x=grid_n, num_y=grid_n,
-                                        baseline=cfg_baseline(grid_n))
+    sc, obj, _, grid = scenes.light_field_scene(oracle.glossy_patch_shader, grid_n,
+                                                cfg_baseline(grid_n))
     return sc, obj, grid
 
 

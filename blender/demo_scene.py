@@ -5,20 +5,15 @@ from __future__ import annotations
 
 import bpy
 
+from .materials import new_node_material
+
 DEMO_OBJECT = "DemoVase"
 DEMO_MATERIAL = "Wood"
 
 
 def build_wood_material(name: str = DEMO_MATERIAL) -> bpy.types.Material:
     """Noise-perturbed rings through a colour ramp, emitted (so the bake is the whole look)."""
-    mat = bpy.data.materials.new(name)
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
-    if mat.node_tree is None:  # Blender < 5.0 makes node-less materials
-        mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    mat, nt, out = new_node_material(name)
     coords = nt.nodes.new("ShaderNodeTexCoord")
     mapping = nt.nodes.new("ShaderNodeMapping")
     mapping.inputs["Scale"].default_value = (1.0, 1.0, 0.25)

@@ -84,10 +84,8 @@ def make_light_field_preview(original, values: np.ndarray, grid: CameraGrid, sce
     res = values.shape[1]
     base = original.name if original else "Light field"
     mat = original.copy() if original else bpy.data.materials.new(base)
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
     mat.name = base + LF_PREVIEW_SUFFIX
-    if mat.node_tree is None:  # before Blender 5 materials could be node-less
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
         mat.use_nodes = True
     nt = mat.node_tree
     if nt.animation_data:

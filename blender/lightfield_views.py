@@ -15,6 +15,7 @@ import numpy as np
 
 from ..lightfield.camera_plane import CameraGrid
 from ..lightfield.outputs import part_name
+from .materials import new_node_material
 
 # The views are pure emission: EEVEE's shadows, ray tracing, GI and large pools only cost
 # time (≈ 5 s → 2.7 s per render with software OpenGL). Set while rendering, then restored.
@@ -38,12 +39,7 @@ class ViewRenderer:
         scene, grid = self.scene, self.grid
         img = bpy.data.images.new("_lf_view", texture_res, texture_res, float_buffer=True,
                                   alpha=True)
-        mat = bpy.data.materials.new("_lf_emission")
-        if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-            mat.use_nodes = True
-        nt = mat.node_tree
-        nt.nodes.clear()
-        o = nt.nodes.new("ShaderNodeOutputMaterial")
+        mat, nt, o = new_node_material("_lf_emission")
         em = nt.nodes.new("ShaderNodeEmission")
         tex = nt.nodes.new("ShaderNodeTexImage")
         tex.image, tex.interpolation = img, "Closest"

@@ -10,6 +10,8 @@ import json
 
 import bpy
 
+from .materials import new_node_material
+
 PREVIEW_KEY = "affine_bake_preview"  # object custom property: original slot materials
 PREVIEW_SUFFIX = " (Affine Bake preview)"
 
@@ -63,14 +65,7 @@ def _load_image(path: str) -> bpy.types.Image:
 
 def make_preview_material(original, images: dict, constants: dict, uv_map: str | None = None):
     """A new material: Emission from the emit map, or a Principled BSDF fed by pbr maps."""
-    mat = bpy.data.materials.new((original.name if original else "Bake") + PREVIEW_SUFFIX)
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
-    if mat.node_tree is None:  # Blender < 5.0 makes node-less materials
-        mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    mat, nt, out = new_node_material((original.name if original else "Bake") + PREVIEW_SUFFIX)
     uv = nt.nodes.new("ShaderNodeUVMap")
     if uv_map:
         uv.uv_map = uv_map

@@ -19,6 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, note, settings
 from hypothesis import strategies as st
 
+from affine_bake.blender.materials import new_node_material
 from affine_bake.shader_nodes.errors import BakeInputError, UnsupportedOptionError
 from affine_bake.tests.support import graphgen, oracle
 from affine_bake.tests.support import stability_util as su
@@ -50,12 +51,7 @@ def _material(obj, draw, exclude: frozenset = frozenset()):
     for m in list(obj.data.materials):
         obj.data.materials.clear()
         bpy.data.materials.remove(m)
-    mat = bpy.data.materials.new("Random")
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    mat, nt, out = new_node_material("Random")
     out.is_active_output = True
     _, log = graphgen.build_bpy(draw, nt, exclude=exclude)
     obj.data.materials.append(mat)
@@ -246,12 +242,7 @@ def test_principled_emission_cutoff_matches_cycles(plane, colour, strength, emit
 
     for _m in list(plane.data.materials):
         plane.data.materials.clear()
-    mat = bpy.data.materials.new("PrincipledCutoff")
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    mat, nt, out = new_node_material("PrincipledCutoff")
     p = nt.nodes.new("ShaderNodeBsdfPrincipled")
     nt.links.new(colour(nt), p.inputs["Emission Color"])
     if callable(strength):

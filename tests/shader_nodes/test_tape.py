@@ -11,7 +11,7 @@ from affine_bake import api
 from affine_bake.bake import bake_texture
 from affine_bake.bake.refine import MEAN
 from affine_bake.shader_nodes.tape import Tape
-from affine_bake.tests.support import oracle
+from affine_bake.tests.support import oracle, scenes
 
 pytestmark = pytest.mark.bpy
 
@@ -43,44 +43,10 @@ def inside_points(s, lo, hi, k=5, seed=0):
     return s.points(uv.reshape(-1, 2)).reshape(len(lo), k * k, -1)
 
 
-def checker_mix(kind="checker"):
-    """Emission = Mix(Checker fac | a step of a wave, A = Voronoi distance, B = Magic)."""
-    obj = oracle.add_plane()
-    mat, colour = oracle.emission_material("TapeMix")
-    nt = mat.node_tree
-    tc = nt.nodes.new("ShaderNodeTexCoord")
-    vor = nt.nodes.new("ShaderNodeTexVoronoi")
-    vor.inputs["Scale"].default_value = 2.0
-    mag = nt.nodes.new("ShaderNodeTexMagic")
-    mag.inputs["Scale"].default_value = 0.7
-    mix = nt.nodes.new("ShaderNodeMix")
-    mix.data_type = "RGBA"
-    for n in (vor, mag):
-        nt.links.new(tc.outputs["UV"], n.inputs["Vector"])
-    if kind == "checker":
-        fac = nt.nodes.new("ShaderNodeTexChecker")
-        fac.inputs["Scale"].default_value = 4.0
-        nt.links.new(tc.outputs["UV"], fac.inputs["Vector"])
-        nt.links.new(fac.outputs["Fac"], mix.inputs["Factor"])
-    else:
-        sep = nt.nodes.new("ShaderNodeSeparateXYZ")
-        gt = nt.nodes.new("ShaderNodeMath")
-        gt.operation = "GREATER_THAN"
-        gt.inputs[1].default_value = 0.37
-        nt.links.new(tc.outputs["UV"], sep.inputs["Vector"])
-        nt.links.new(sep.outputs["X"], gt.inputs[0])
-        nt.links.new(gt.outputs["Value"], mix.inputs["Factor"])
-    nt.links.new(vor.outputs["Distance"], mix.inputs["A"])
-    nt.links.new(mag.outputs["Color"], mix.inputs["B"])
-    nt.links.new(mix.outputs["Result"], colour)
-    obj.data.materials.append(mat)
-    return api.Sampler(obj)
-
-
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("kind", ["checker", "step"])
 def test_children_of_decided_mix_run_pruned_program_and_contain_points(scene, method, kind):
-    s = checker_mix(kind)
+    s = scenes.tape_material(kind)
     lo, hi = grid(16)
     tape = s.bounds(lo, hi, method, with_tape=True).tape
     decided = tape.sig >= 0
@@ -110,7 +76,7 @@ def test_children_of_decided_mix_run_pruned_program_and_contain_points(scene, me
 
 
 def test_grandchildren_inherit_pass_throughs(scene):
-    s = checker_mix("step")
+    s = scenes.tape_material("step")
     lo, hi = grid(8)
     t1 = s.bounds(lo, hi, "aa", with_tape=True).tape
     clo, chi, p1 = halves(lo, hi, 0)
@@ -181,7 +147,7 @@ def test_tape_rows_follow_regions():
 
 
 def test_simplify_off_gives_no_tapes(scene):
-    s = checker_mix()
+    s = scenes.tape_material()
     s.simplify = False
     lo, hi = grid(4)
     tape = s.bounds(lo, hi, "aa", with_tape=True).tape
@@ -189,7 +155,7 @@ def test_simplify_off_gives_no_tapes(scene):
 
 
 def test_bake_with_and_without_simplification_agree(scene):
-    s = checker_mix("step")
+    s = scenes.tape_material("step")
     kw = dict(resolution=16, method="aa", margin=0, max_depth=7)
     full = bake_texture(s, simplify=False, **kw)
     fast = bake_texture(s, simplify=True, **kw)

@@ -12,6 +12,7 @@ import time
 import bpy
 import numpy as np
 
+from affine_bake.blender.materials import new_node_material
 from affine_bake.shader_nodes.mesh import pixel_centres
 
 # Where Cycles' bake puts its single sample inside a texel, in texels from the
@@ -88,12 +89,7 @@ def bake_emit(
 
 def bake_coverage(obj: bpy.types.Object, resolution: int = 64) -> np.ndarray:
     """(H, W) bool: texels whose centre lies on a face, from a bake of constant emission 1."""
-    mat = bpy.data.materials.new("_affine_bake_coverage")
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    mat, nt, out = new_node_material("_affine_bake_coverage")
     em = nt.nodes.new("ShaderNodeEmission")
     em.inputs["Color"].default_value = (1, 1, 1, 1)
     nt.links.new(em.outputs["Emission"], out.inputs["Surface"])
@@ -119,12 +115,7 @@ def emission_material(name: str = "Oracle") -> tuple[bpy.types.Material, bpy.typ
 
     Returns the material and the Emission's Color input, for a test to link into.
     """
-    mat = bpy.data.materials.new(name)
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    mat, nt, out = new_node_material(name)
     out.is_active_output = True
     em = nt.nodes.new("ShaderNodeEmission")
     em.inputs["Strength"].default_value = 1.0

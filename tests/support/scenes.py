@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import bpy
 
+from affine_bake.blender.materials import new_node_material
 from affine_bake.lightfield import camera_plane
 from affine_bake.tests.support import oracle
 
@@ -86,12 +87,7 @@ def glossy_plane_scene():
     oracle.reset_scene()
     sc = bpy.context.scene
     obj = oracle.add_plane(2.0, name="Plane")
-    mat = bpy.data.materials.new("Gloss")
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    mat, nt, out = new_node_material("Gloss")
     g = nt.nodes.new("ShaderNodeBsdfAnisotropic")
     g.distribution = "GGX"
     g.inputs["Roughness"].default_value = 0.3
@@ -116,12 +112,7 @@ def light_field_scene(make_material, grid_n=3, baseline=0.3):
     oracle.reset_scene()
     sc = bpy.context.scene
     obj = oracle.add_plane(2.0)
-    mat = bpy.data.materials.new("LF")
-    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
-        mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    mat, nt, out = new_node_material("LF")
     nt.links.new(make_material(nt).outputs[0], out.inputs["Surface"])
     obj.data.materials.append(mat)
     oracle.add_light_field_rig()
@@ -136,3 +127,43 @@ def glossy(nt):
     n.inputs["Roughness"].default_value = 0.3
     n.inputs["Color"].default_value = (0.8, 0.6, 0.4, 1.0)
     return n
+
+
+def tape_material(factor: str = "checker"):
+    """A plane emitting Mix(factor, Voronoi distance, Magic), the factor a Checker ("checker")
+    or a step of U ("step"), or Magic alone ("none"): where the tape decides the mix."""
+    from affine_bake import api
+
+    obj = oracle.add_plane()
+    mat, colour = oracle.emission_material(f"Tape_{factor}")
+    nt = mat.node_tree
+    tc = nt.nodes.new("ShaderNodeTexCoord")
+    mag = nt.nodes.new("ShaderNodeTexMagic")
+    mag.inputs["Scale"].default_value = 0.7
+    nt.links.new(tc.outputs["UV"], mag.inputs["Vector"])
+    if factor == "none":
+        nt.links.new(mag.outputs["Color"], colour)
+    else:
+        vor = nt.nodes.new("ShaderNodeTexVoronoi")
+        vor.inputs["Scale"].default_value = 2.0
+        nt.links.new(tc.outputs["UV"], vor.inputs["Vector"])
+        mix = nt.nodes.new("ShaderNodeMix")
+        mix.data_type = "RGBA"
+        if factor == "checker":
+            fac = nt.nodes.new("ShaderNodeTexChecker")
+            fac.inputs["Scale"].default_value = 4.0
+            nt.links.new(tc.outputs["UV"], fac.inputs["Vector"])
+            nt.links.new(fac.outputs["Fac"], mix.inputs["Factor"])
+        else:
+            sep = nt.nodes.new("ShaderNodeSeparateXYZ")
+            gt = nt.nodes.new("ShaderNodeMath")
+            gt.operation = "GREATER_THAN"
+            gt.inputs[1].default_value = 0.37
+            nt.links.new(tc.outputs["UV"], sep.inputs["Vector"])
+            nt.links.new(sep.outputs["X"], gt.inputs[0])
+            nt.links.new(gt.outputs["Value"], mix.inputs["Factor"])
+        nt.links.new(vor.outputs["Distance"], mix.inputs["A"])
+        nt.links.new(mag.outputs["Color"], mix.inputs["B"])
+        nt.links.new(mix.outputs["Result"], colour)
+    obj.data.materials.append(mat)
+    return api.Sampler(obj)
