@@ -41,6 +41,14 @@ INSTALL_SCRIPT = textwrap.dedent(
         exr = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(exr)
         result["openexr_file_class"] = hasattr(exr, "File")
+        # one EXR written and read back through the bundled module
+        import numpy as np
+        rgb = np.linspace(0.0, 1.0, 4 * 4 * 3, dtype=np.float32).reshape(4, 4, 3)
+        header = {"compression": exr.ZIP_COMPRESSION, "type": exr.scanlineimage}
+        exr.File(header, {"RGB": rgb}).write("bundled.exr")
+        with exr.File("bundled.exr") as f:
+            back = f.channels()["RGB"].pixels
+        result["exr_round_trip"] = bool(np.array_equal(back, rgb))
     addon_utils.disable(module)
     result["disabled_clean"] = not hasattr(bpy.types, "VIEW3D_PT_affine_bake")
     print("RESULT" + json.dumps(result))
@@ -91,4 +99,5 @@ def test_installs_enables_and_disables_in_isolated_user_folder(built_zip, tmp_pa
     assert result["settings"]
     assert str(tmp_path / "user") in result["openexr"], result["openexr"]
     assert result["openexr_file_class"]
+    assert result["exr_round_trip"] and (tmp_path / "bundled.exr").stat().st_size > 0
     assert result["disabled_clean"]
