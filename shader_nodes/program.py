@@ -183,7 +183,8 @@ def _step(graph: ir.Graph, node: ir.Node) -> Step:
         from .errors import UnsupportedNodeError
 
         raise UnsupportedNodeError(f"material {graph.material!r}: node {node.name!r} has "
-                                   f"unsupported type {node.type}")
+                                   f"unsupported type {node.type}: "
+                                   f"{registry.unsupported_reason(node.type)}")
     hook = getattr(fn, "compile_hook", None)
     if hook is not None:  # a node function that needs the graph: hook(graph, node) -> node
         node = hook(graph, node)  # (e.g. Principled: which inputs Cycles folds to constants)

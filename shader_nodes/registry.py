@@ -21,6 +21,23 @@ def node(*bl_idnames: str) -> Callable[[NodeFunction], NodeFunction]:
     return register
 
 
+# Node types refused with a reason (they need ray tracing, lights or a renderer of their own)
+REFUSED: dict[str, str] = {}
+
+
+def refuse(reason: str, *bl_idnames: str) -> None:
+    """Record node types that cannot be evaluated on the surface alone, and why."""
+    for name in bl_idnames:
+        REFUSED[name] = reason
+
+
+def unsupported_reason(bl_idname: str) -> str | None:
+    """Why a node type cannot be baked (None for a supported type)."""
+    if bl_idname in NODE_FUNCTIONS:
+        return None
+    return REFUSED.get(bl_idname, "Affine Bake has no function for this node type")
+
+
 PropExtractor = Callable[[Any], dict[str, Any]]
 PROP_EXTRACTORS: dict[str, PropExtractor] = {}
 

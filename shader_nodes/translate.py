@@ -278,7 +278,11 @@ class _Translator:
         if name in self.graph.nodes:
             return name
         props = extract_props(node)
-        if node.bl_idname not in registry.NODE_FUNCTIONS:
+        if node.bl_idname in registry.REFUSED:
+            where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
+            self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}: "
+                                    f"{registry.REFUSED[node.bl_idname]}")
+        elif node.bl_idname not in registry.NODE_FUNCTIONS:
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}")
         elif gap := version_gap(node.bl_idname, props, bpy.app.version, frozenset(
