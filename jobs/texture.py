@@ -312,9 +312,11 @@ def _summary(stats: dict) -> str:
 
 
 def bake_warnings(stats: dict) -> list[str]:
-    """Every warning of a bake's stats, its own and its PBR maps'."""
+    """Every warning of a bake's stats, its own and its PBR maps', once each (a one-map
+    bake's stats repeat its map's)."""
     maps = stats.get("maps") or {}
-    return [*stats.get("warnings", []),
-            *(w for m in maps.values() if isinstance(m, dict) for w in m.get("warnings", []))]
+    return list(dict.fromkeys([
+        *stats.get("warnings", []),
+        *(w for m in maps.values() if isinstance(m, dict) for w in m.get("warnings", []))]))
 
 

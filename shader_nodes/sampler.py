@@ -44,6 +44,18 @@ def _range_checked(program: Program) -> bool:
     return False
 
 
+def missing_image_warnings(program: Program) -> list[str]:
+    """One warning per image the target reads whose file could not be loaded."""
+    out = []
+    for step in program.steps:
+        path = step.node.props.get("missing_file")
+        if path is not None:
+            out.append(f"image {step.node.props.get('image')!r} of node {step.node.name!r}: "
+                       f"file {path!r} could not be loaded, baked as Cycles renders a missing "
+                       "image (magenta: 1, 0, 1, alpha 1)")
+    return out
+
+
 class Sampler:
     """A bake target over a mesh domain; every unsupported node or setting raises here,
     before any sampling.
@@ -168,10 +180,11 @@ class Sampler:
         self.domain.bump_texel = (float(size[0]), float(size[1]))
 
     def bake_warnings(self, resolution: tuple[int, int]) -> list[str]:
-        """A tangent-space normal target past Cycles' specular limit (bump.tilt_warnings)."""
+        """Images whose file is missing (baked magenta, as Cycles renders them) and a
+        tangent-space normal target past Cycles' specular limit (bump.tilt_warnings)."""
         from .nodes.bump import tilt_warnings
 
-        return tilt_warnings(self, tuple(resolution))
+        return [*missing_image_warnings(self.program), *tilt_warnings(self, tuple(resolution))]
 
     def _evaluate(self, uv_lo, uv_hi, method: str, chunk: int, weights: bool, mean: bool,
                   tape: Tape | None, want_tape: bool) -> Bounds:

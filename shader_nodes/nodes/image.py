@@ -47,6 +47,9 @@ def image_props(bl_node: Any) -> dict[str, Any]:
         return {"image": None}
     width, height = (int(s) for s in image.size)
     channels = int(image.channels)
+    if width * height * channels == 0:  # the file could not be loaded: Cycles' magenta
+        return {"image": image.name, "pixels": None,
+                "missing_file": image.filepath_from_user() or image.name}
     flat = np.empty(width * height * channels, dtype=np.float32)
     image.pixels.foreach_get(flat)
     px = flat.reshape(height, width, channels)

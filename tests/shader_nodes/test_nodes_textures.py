@@ -219,6 +219,29 @@ def test_image_without_datablock_is_cycles_magenta():
     _assert_matches(obj)
 
 
+def _missing_file_image():
+    img = bpy.data.images.new("Gone", 4, 4)
+    img.source = "FILE"
+    img.filepath = "/nonexistent/affine_bake/gone.png"
+    return img
+
+
+@pytest.mark.parametrize("mesh", MESHES)
+@pytest.mark.parametrize("out", ["Color", "Alpha"])
+def test_image_with_missing_file_is_cycles_magenta_with_a_warning(mesh, out):
+    from affine_bake import api
+
+    obj = _build(mesh, "ShaderNodeTexImage", {}, {}, out, "UV")
+    obj.active_material.node_tree.nodes["Image Texture"].image = _missing_file_image()
+    _assert_matches(obj)
+    sampler = api.Sampler(obj)
+    ours = sampler.points(oracle.bake_sample_uvs(4))
+    assert np.all(ours == ((1.0, 0.0, 1.0) if out == "Color" else 1.0))
+    (warning,) = sampler.bake_warnings((4, 4))
+    assert "'Gone'" in warning and "/nonexistent/affine_bake/gone.png" in warning
+    assert "magenta" in warning
+
+
 def test_image_non_flat_projection_is_rejected():
     from affine_bake import api
     from affine_bake.shader_nodes.errors import BakeInputError
