@@ -51,6 +51,7 @@ class MeshData:
     orco: np.ndarray | None = None  # (V, 3) undeformed positions for generated coords
     # {uv map: (L, 4)} MikkTSpace tangent (object space) and bitangent sign per corner
     tangents: dict[str, np.ndarray] = field(default_factory=dict)
+    default_color: str = ""  # the colour attribute an unnamed Color Attribute node reads
 
 
 def _normalized(v: np.ndarray) -> np.ndarray:
@@ -374,6 +375,8 @@ class MeshDomain:
         providers["Ng"] = lambda: tuple(ar.const(ng[:, k], n) for k in range(3))
         providers["I"] = providers["N"]  # bake view: from above the surface, along N
         providers["uv"] = providers[f"uv:{self.data.render_uv}"]
+        if f"color:{self.data.default_color}" in providers:
+            providers["color"] = providers[f"color:{self.data.default_color}"]
         for kind in ("tangent", "tangent_sign"):  # render map (Normal Map), bake map
             for alias, uv_name in (("", self.data.render_uv), ("_bake", self.data.bake_uv)):
                 if f"{kind}:{uv_name}" in providers:

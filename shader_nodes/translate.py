@@ -469,12 +469,13 @@ def _mesh_data(obj: Any, ob_eval: Any, me: Any, material: Any, uv_map: str | Non
     co = _foreach(me.vertices, "co", nv, 3)
     uvs = {u.name: _foreach(u.uv, "vector", nl, 2) for u in me.uv_layers}
     corner_n = _foreach(me.corner_normals, "vector", nl, 3)
-    colors = _color_attributes(me, loop_vert, nl)
+    colors = _color_attributes(me, loop_vert, nl, bpy.app.version)
     render = next((u.name for u in me.uv_layers if u.active_render), layer.name)
     return mesh.MeshData(
         tri_loops=loops, smooth=smooth, loop_vert=loop_vert, co=co, corner_normal=corner_n,
         uvs=uvs, colors=colors, bake_uv=layer.name, render_uv=render,
         tangents=_tangents(me, {u.name for u in me.uv_layers}, nl),
+        default_color=me.color_attributes.default_color_name or "",
         matrix_world=np.array(ob_eval.matrix_world, dtype=np.float64),
         texspace_location=np.array(me.texspace_location, dtype=np.float64),
         texspace_size=np.array(me.texspace_size, dtype=np.float64),
@@ -499,8 +500,15 @@ def _tangents(me: Any, uv_names: set[str], nl: int) -> dict[str, np.ndarray]:
     return out
 
 
-def _color_attributes(me: Any, loop_vert: np.ndarray, nl: int) -> dict[str, np.ndarray]:
-    """Colour attributes as per-loop linear RGBA (L, 4)."""
+def _color_attributes(me: Any, loop_vert: np.ndarray, nl: int,
+                      version: tuple) -> dict[str, np.ndarray]:
+    """Colour attributes as per-loop linear RGBA (L, 4), as Cycles reads them: the kernels
+    of BLACKBODY_KERNEL_MATRIX's Blenders apply their rec709_to_rgb to byte corner colours
+    (measured on 5.2.4: R +1.59e-4, B -2.40e-4), which they convert from sRGB per lookup;
+    point colours are converted once, on the host, without it."""
+    from .nodes.converter import KERNEL_REC709_TO_RGB
+
+    kernel_matrix = BLACKBODY_KERNEL_MATRIX[0] <= tuple(version) < BLACKBODY_KERNEL_MATRIX[1]
     out = {}
     for attr in me.color_attributes:
         count = len(attr.data)
@@ -509,6 +517,8 @@ def _color_attributes(me: Any, loop_vert: np.ndarray, nl: int) -> dict[str, np.n
             rgba = rgba[loop_vert]
         elif attr.domain != "CORNER":
             continue
+        elif attr.data_type == "BYTE_COLOR" and kernel_matrix:
+            rgba[:, :3] = rgba[:, :3] @ KERNEL_REC709_TO_RGB.T
         out[attr.name] = rgba
     return out
 
