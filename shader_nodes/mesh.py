@@ -118,8 +118,9 @@ class MeshDomain:
         self.tri = keep  # domain triangle -> mesh triangle
         self.uv = uv[keep]
         self._bary = _barycentric_maps(p0[keep], e1[keep], e2[keep], det[keep])
-        self.attributes = {name: self._linearize(vals[keep])
-                           for name, vals in corner_attributes(data).items()}
+        corners = corner_attributes(data)
+        self.attributes = {name: self._linearize(vals[keep]) for name, vals in corners.items()}
+        self._widen_object_coordinates(corners["P"][keep])
         self.smooth = data.smooth[keep]
         self.lo = self.uv.min(axis=1)
         self.hi = self.uv.max(axis=1)
@@ -130,6 +131,16 @@ class MeshDomain:
         return len(self.tri)
 
     # ------------------------------------------------------------- affine maps
+    def _widen_object_coordinates(self, world: np.ndarray) -> None:
+        """Cycles computes object coordinates from float32 world positions `world` (T, 3, 3)
+        (inverse object matrix times P): the rounding mixes the channels, so a channel
+        that is 0 at every corner (a flat mesh's z) still moves, by up to
+        INTERP_REL |P| |M^-1|."""
+        obj = self.attributes["object"]
+        minv = np.linalg.inv(self.data.matrix_world[:3, :3])
+        mixed = INTERP_REL * np.abs(world).max(axis=(1, 2)) * np.abs(minv).sum(axis=1).max()
+        obj.radius = np.maximum(obj.radius, mixed[:, None])
+
     def _linearize(self, corners: np.ndarray) -> _Linear:
         (a0, au, av), (b0, bu, bv) = self._bary
         d1 = corners[:, 1] - corners[:, 0]

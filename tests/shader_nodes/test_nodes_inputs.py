@@ -264,3 +264,15 @@ def test_bsdf_socket_target(scene):
     assert np.allclose(s.points([[0.25, 0.5]]), bsdf.inputs["Roughness"].default_value)
     assert np.allclose(api.Sampler(obj).points([[0.25, 0.5]]), 0.0)
     assert bpy.context.scene is not None
+
+
+def test_object_coordinates_of_a_moved_flat_mesh(scene):
+    """Cycles takes world positions back to object space in float32: on a moved, rotated,
+    scaled plane the object z is noise around 0, which the bounds must contain."""
+    obj, mat, color = _object("plane")
+    obj.location = (0.3, -0.2, 0.5)
+    obj.rotation_euler = (0.3, 0.2, 0.5)
+    obj.scale = (1.5, 1.0, 0.7)
+    tc = mat.node_tree.nodes.new("ShaderNodeTexCoord")
+    mat.node_tree.links.new(tc.outputs["Object"], color)
+    _check(obj)
