@@ -18,3 +18,5 @@ refuse("Specular BSDF is EEVEE-only: its result needs the scene's lights",
        "ShaderNodeEeveeSpecular")
 refuse("Light Falloff scales by the length of the ray that reaches the point, which a "
        "texture bake does not have", "ShaderNodeLightFalloff")
+refuse("Camera Data's View Vector, View Z Depth and View Distance need a camera, which a "
+       "texture bake does not have", "ShaderNodeCameraData")

@@ -20,6 +20,7 @@ REFUSED = {
     "ShaderNodeRaycast": ("Is Hit", "Strength", "traces a ray"),
     "ShaderNodeShaderToRGB": ("Color", "Color", "EEVEE-only"),
     "ShaderNodeLightFalloff": ("Quadratic", "Strength", "length of the ray"),
+    "ShaderNodeCameraData": ("View Z Depth", "Strength", "need a camera"),
 }
 
 

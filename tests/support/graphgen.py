@@ -43,6 +43,8 @@ UNSUPPORTED = {
     ("ShaderNodeMix", "data_type"): {"ROTATION"},
     ("ShaderNodeAttribute", "attribute_type"): {"OBJECT", "INSTANCER", "VIEW_LAYER"},
     ("ShaderNodeTexImage", "projection"): {"BOX", "SPHERE", "TUBE"},
+    ("ShaderNodeVectorTransform", "convert_from"): {"CAMERA"},
+    ("ShaderNodeVectorTransform", "convert_to"): {"CAMERA"},
 }
 SETTINGS_LIMITS = {  # int/float node settings: (min, max) drawn
     "turbulence_depth": (0, 10), "offset_frequency": (1, 4), "squash_frequency": (1, 4),
