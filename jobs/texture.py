@@ -19,6 +19,7 @@ import numpy as np
 from .. import api
 from ..bake import BakeJob, BakeSettings, SlicedJob
 from ..bake import outputs as bake_outputs
+from ..shader_nodes import translate
 from ..shader_nodes.errors import BakeInputError
 from .base import JobOutcome, check_out_folder, refuse_existing, safe_name
 from .request import Request, scene_fields
@@ -42,6 +43,8 @@ PBR_INPUTS = {
 }
 NORMAL_STEM = "normal"  # the Normal input: a tangent-space normal map (Non-Color)
 TANGENT_SUFFIX = "@tangent"  # = shader_nodes.nodes.bump.TANGENT_SUFFIX
+HEIGHT_STEM = "height"  # the Displacement node's Height feeding the Material Output
+DISPLACEMENT_STEM = "displacement"  # else the output's Displacement vector (world space)
 
 __all__ = ["BakeInputError", "BakeRequest", "JobOutcome", "TextureBakeJob", "pbr_targets"]
 
@@ -78,10 +81,25 @@ def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
                if name in bsdf.inputs and bsdf.inputs[name].is_linked]
     if bsdf.inputs["Normal"].is_linked:  # a tangent-space normal map, as Blender bakes it
         targets.append((NORMAL_STEM, f"{bsdf.name}:Normal{TANGENT_SUFFIX}"))
+    targets += displacement_targets(material)
     if not targets:
         raise BakeInputError(f'No input of Principled BSDF "{bsdf.name}" is linked: '
                              "there is nothing procedural to bake")
     return targets
+
+
+def displacement_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
+    """The Cycles Material Output's linked Displacement as a map: "height" (the linked
+    Height of the Displacement node feeding it, what PBR engines displace by) or else
+    "displacement" (the offset vector in world space)."""
+    out = translate.active_output(material.node_tree)
+    socket = out.inputs.get("Displacement") if out is not None else None
+    if socket is None or not socket.is_linked:
+        return []
+    source = socket.links[0].from_node
+    if source.bl_idname == "ShaderNodeDisplacement" and source.inputs["Height"].is_linked:
+        return [(HEIGHT_STEM, f"{source.name}:Height")]
+    return [(DISPLACEMENT_STEM, f"{out.name}:Displacement")]
 
 
 def _principled(material: bpy.types.Material):

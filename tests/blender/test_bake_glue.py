@@ -223,6 +223,33 @@ def test_pbr_set_bakes_linked_inputs_and_records_constants(scene, tmp_path):
     assert set(images) == {"Base Color"} and set(constants) == {"Roughness"}
 
 
+@pytest.mark.parametrize("node_type, stem", [("ShaderNodeDisplacement", "height"),
+                                             ("ShaderNodeVectorDisplacement", "displacement")])
+def test_pbr_set_bakes_the_material_outputs_displacement(scene, tmp_path, node_type, stem):
+    """A Displacement node's linked Height is the "height" map; any other displacement
+    (Vector Displacement here) the world-space "displacement" vector map."""
+    obj, mat = scenes.gradient_plane("PBRDisp")
+    nt = mat.node_tree
+    emission = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeEmission")
+    source = emission.inputs["Color"].links[0].from_socket
+    bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
+    out = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
+    nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
+    nt.links.new(source, bsdf.inputs["Base Color"])
+    disp = nt.nodes.new(node_type)
+    disp.inputs["Scale"].default_value = 1.0  # varies beyond the tolerance: a map
+    nt.links.new(source, disp.inputs["Height" if stem == "height" else "Vector"])
+    nt.links.new(disp.outputs["Displacement"], out.inputs["Displacement"])
+    outcome = jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path, target="pbr")).run()
+    assert outcome.error is None
+    maps = outcome.stats["maps"]
+    assert set(maps) == {"base_color", stem}
+    expected = f"{disp.name}:Height" if stem == "height" else f"{out.name}:Displacement"
+    assert maps[stem]["target"] == expected
+    assert maps[stem]["colorspace"] != "srgb"
+    assert (tmp_path / maps[stem]["files"]["texture"]).is_file()
+
+
 def test_memory_estimate_refuses_a_bake_too_large_for_this_machine(scene, tmp_path):
     obj, _ = scenes.gradient_plane()
     need = memory_estimate(65536, 3)
