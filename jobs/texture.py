@@ -39,7 +39,7 @@ PBR_INPUTS = {
     "Alpha": "alpha", "Emission Color": "emission_color", "Emission Strength": "emission",
     "Specular IOR Level": "specular", "Transmission Weight": "transmission",
     "Coat Weight": "coat", "Sheen Weight": "sheen", "Subsurface Weight": "subsurface",
-    "IOR": "ior", "Anisotropic": "anisotropic",
+    "IOR": "ior", "Anisotropic": "anisotropic", "Thin Wall": "thin_wall",
 }
 NORMAL_STEM = "normal"  # the Normal input: a tangent-space normal map (Non-Color)
 TANGENT_SUFFIX = "@tangent"  # = shader_nodes.nodes.bump.TANGENT_SUFFIX
