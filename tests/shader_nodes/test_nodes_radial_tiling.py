@@ -83,3 +83,17 @@ def test_fractional_sides_with_rounded_corners_is_refused():
     obj = _build("plane", 4.5, 0.3, True, "Segment Coordinates")
     with pytest.raises(UnsupportedOptionError, match="Radial Tiling"):
         api.Sampler(obj)
+
+
+def test_varying_sides_is_refused_at_construction():
+    from affine_bake import api
+    from affine_bake.shader_nodes.errors import UnsupportedOptionError
+
+    obj = _build("plane", 5.0, 0.0, False, "Segment ID")
+    nt = obj.active_material.node_tree
+    tile = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeRadialTiling")
+    sep = nt.nodes.new("ShaderNodeSeparateXYZ")
+    nt.links.new(nt.nodes["Texture Coordinate"].outputs["Object"], sep.inputs[0])
+    nt.links.new(sep.outputs["X"], tile.inputs["Sides"])
+    with pytest.raises(UnsupportedOptionError, match="Sides"):
+        api.Sampler(obj)

@@ -25,13 +25,18 @@ from hypothesis import strategies as st
 
 # node types never generated as value nodes (targets, outputs, IR-internal)
 EXCLUDED = {"ShaderNodeOutputMaterial", "affine_bake.Convert", "affine_bake.Target"}
-# inputs a node needs constant over the batch (Noise and Wave: the octave structure; a
-# varying one is refused at construction: test_varying_octave_input_refused_at_construction)
+# inputs a node needs constant over the batch (Noise and Wave: the octave structure; Radial
+# Tiling: the polygon; a varying one is refused at construction:
+# test_varying_octave_input_refused_at_construction)
 CONST_ONLY = {"ShaderNodeTexNoise": {"Detail", "Roughness", "Lacunarity", "Offset", "Gain"},
-              "ShaderNodeTexWave": {"Detail", "Detail Roughness"}}
+              "ShaderNodeTexWave": {"Detail", "Detail Roughness"},
+              "ShaderNodeRadialTiling": {"Sides", "Roundness"}}
+# whole Sides only: a fractional one with rounded corners is refused (tested separately)
 CONST_CHOICES: dict[str, list[float]] = {"Lacunarity": [2.0, 0.5, 3.0, 1.5, 0.0],
                                          "Row Height": [0.25, 0.5, 0.1, 0.0],
-                                         "Mortar Smooth": [0.0, 0.1, 0.5, 1.0, -1.0]}
+                                         "Mortar Smooth": [0.0, 0.1, 0.5, 1.0, -1.0],
+                                         "Sides": [5.0, 3.0, 8.0, 4.0],
+                                         "Roundness": [0.0, 0.3, 1.0]}
 # outputs documented as unsupported (they raise when read)
 BAD_OUTPUTS = {
     "ShaderNodeTexCoord": {"Camera", "Window", "Reflection"},
@@ -161,7 +166,8 @@ def shader_types() -> list[str]:
 # draw weights (default 1): node types with many operations or costly bounds come more often
 WEIGHTS = {"ShaderNodeMath": 6, "ShaderNodeVectorMath": 4, "ShaderNodeMix": 3,
            "ShaderNodeTexVoronoi": 3, "ShaderNodeTexNoise": 2, "ShaderNodeMapRange": 2,
-           "ShaderNodeTexWave": 2, "ShaderNodeTexMagic": 2, "ShaderNodeTexGradient": 2}
+           "ShaderNodeTexWave": 2, "ShaderNodeTexMagic": 2, "ShaderNodeTexGradient": 2,
+           "ShaderNodeTexGabor": 2}
 
 
 def value_types(weighted: bool = False) -> list[str]:
