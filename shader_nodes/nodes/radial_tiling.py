@@ -83,15 +83,16 @@ def _straight(ar, l, a, half, bevel, to_bisector, spline, roundness, normalize):
     along = l * ar.cos(half - a)
     param = _signed(ar, l * ar.sin(ar.abs(half - a)), ar.lt(a, half))  # along · tan(off)
     if normalize:
-        param = param / (along * float(np.tan(F32(to_bisector))) + (along * 0.5 + 0.5) * spline
-                         + roundness * bevel)
+        scale = along * float(np.tan(F32(to_bisector))) + (along * 0.5 + 0.5) * spline \
+            + roundness * bevel
+        param = param / _at_least(ar, scale, 0.5 * spline + roundness * bevel)
     return along, param
 
 
 def _rounded(ar, l, a, half, bevel, to_bisector, spline, roundness, normalize):
     """The rounded corner of a polygon's segment (a circular arc, then a spline)."""
-    near = a - ar.select(ar.gt(a, half), ar.const(2.0 * half, _n(ar, a)),
-                         ar.const(0.0, _n(ar, a)))
+    near = ar.intersect(a - ar.select(ar.gt(a, half), ar.const(2.0 * half, _n(ar, a)),
+                                      ar.const(0.0, _n(ar, a))), -half - SLACK, half + SLACK)
     centre = float((F32(1.0) - F32(roundness)) / np.cos(F32(half)))
     c = ar.cos(near) * centre
     ratio = c + ar.safe_sqrt(c * c + (roundness * roundness - centre * centre))
@@ -108,12 +109,29 @@ def _rounded(ar, l, a, half, bevel, to_bisector, spline, roundness, normalize):
         by_along = along * float(np.tan(F32(to_bisector))) + (along * 0.5 + 0.5) * spline \
             + roundness * bevel
         by_l = l * sin_b + (lc * 0.5 + 0.5) * spline + roundness * bevel
-        param = param / ar.mix(by_along, by_l, from_bevel / bevel)
+        # the blend is in [0, 1] inside the bevel, where this part is taken
+        blend = ar.mix(by_along, by_l, ar.clamp(from_bevel / bevel, -SLACK, 1.0 + SLACK))
+        param = param / _at_least(ar, blend, 0.5 * spline + roundness * bevel)
     return along, param
 
 
 def _n(ar, x) -> int:
     return len(np.atleast_1d(ar.bounds(x)[0]))
+
+
+def _at_least(ar, x, floor: float):
+    """x, known to be at least `floor` > 0 where it is used (a sum of non-negative terms and
+    `floor`): ranges keep the divisor away from 0 where their forms lose that."""
+    return ar.max(x, floor * (1.0 - SLACK))
+
+
+def _folded(ar, value: float, n: int):
+    """A float32 constant of the polygon as an output: Cycles' tanf may round it an ulp
+    away from numpy's, so ranges widen it by a few ulps."""
+    if ar.name == "point":
+        return ar.const(value, n)
+    pad = abs(value) * 2.0**-20
+    return ar.from_range(np.full(n, value - pad), np.full(n, value + pad))
 
 
 def _irregular_sharp(ar, l, angle, a, sides: float, normalize: bool):
@@ -134,8 +152,8 @@ def _irregular_sharp(ar, l, angle, a, sides: float, normalize: bool):
     n = _n(ar, a)
     along = ar.select(in_last, along_last * ratio, regular[0])
     param = ar.select(in_last, param, regular[1])
-    width = ar.select(in_last, ar.const(float(np.tan(last32)), n),
-                      ar.const(float(np.tan(half32)), n))
+    width = ar.select(in_last, _folded(ar, float(np.tan(last32)), n),
+                      _folded(ar, float(np.tan(half32)), n))
     bisector = ar.select(in_last, ar.const(last, n), ar.const(half, n))
     return along, param, width, bisector
 
@@ -150,7 +168,7 @@ def radial_tiling(ar, x, y, sides: float, roundness: float, normalize: bool):
     half = float(PI_F / F32(sides))
     if float(F32(sides)) == float(np.floor(F32(sides))):
         along, param, width = _regular(ar, l, a, sides, roundness, normalize)
-        width = ar.const(width, n)
+        width = _folded(ar, width, n)
         bisector = half
     elif roundness == 0.0:
         along, param, width, bisector = _irregular_sharp(ar, l, angle, a, sides, normalize)
