@@ -65,7 +65,8 @@ def _assert_matches(obj) -> dict:
     return stats
 
 
-SHAPES = [(5.0, 0.0), (6.0, 0.35), (3.0, 1.0), (4.0, 0.8), (2.0, 0.0), (4.6, 0.0), (7.3, 0.0)]
+SHAPES = [(5.0, 0.0), (6.0, 0.35), (3.0, 1.0), (4.0, 0.8), (2.0, 0.0), (4.6, 0.0), (7.3, 0.0),
+          (4.5, 0.3), (6.7, 0.6), (3.4, 1.0), (5.2, 0.1)]
 
 
 @pytest.mark.parametrize("mesh", MESHES)
@@ -74,15 +75,6 @@ SHAPES = [(5.0, 0.0), (6.0, 0.35), (3.0, 1.0), (4.0, 0.8), (2.0, 0.0), (4.6, 0.0
 @pytest.mark.parametrize("sides,roundness", SHAPES)
 def test_radial_tiling_matches_cycles(mesh, out, normalize, sides, roundness):
     _assert_matches(_build(mesh, sides, roundness, normalize, out))
-
-
-def test_fractional_sides_with_rounded_corners_is_refused():
-    from affine_bake import api
-    from affine_bake.shader_nodes.errors import UnsupportedOptionError
-
-    obj = _build("plane", 4.5, 0.3, True, "Segment Coordinates")
-    with pytest.raises(UnsupportedOptionError, match="Radial Tiling"):
-        api.Sampler(obj)
 
 
 def test_varying_sides_is_refused_at_construction():
