@@ -273,7 +273,8 @@ def _range_outputs(ar, inp: dict, dims: int) -> dict[str, Any]:
     re, im = _range_phasor(ar, inp, dims, coords, frequency, isotropy)
     norm = NORMALIZATION[dims]
     value = (im / norm) * 0.5 + 0.5
-    phase = (ar.atan2(im, re) + float(PI_F)) / float(_TWO_PI_F)
+    # float32 atan2 lies in [−π_f, π_f], so the kernel's phase is in [0, 1] exactly
+    phase = ar.intersect((ar.atan2(im, re) + float(PI_F)) / float(_TWO_PI_F), 0.0, 1.0)
     intensity = ar.sqrt(re * re + im * im) / norm
     return {"Value": value, "Phase": phase, "Intensity": intensity}
 

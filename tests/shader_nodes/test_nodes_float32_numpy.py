@@ -62,3 +62,29 @@ def digest() -> str:
 
 def test_float32_kernels_bit_identical_across_numpy_versions():
     assert digest() == DIGEST, f"numpy {np.__version__}"
+
+
+# recorded under numpy 2.x (bpy 5.2)
+GABOR_DIGEST = "44a3bb12c85ac6f3f490a634e94391b3c2e102ed7586257825afb9f5f192ed44"
+
+
+def gabor_digest() -> str:
+    """The Gabor point kernel (2D and 3D) on Python-float and float32/float64-array inputs."""
+    from affine_bake.shader_nodes.nodes import gabor
+
+    h = hashlib.sha256()
+    xs = np.linspace(-7.3, 9.1, 97)
+    for dtype in (np.float32, np.float64):
+        vector = (xs.astype(dtype), (xs * 0.5).astype(dtype), (1.25 - xs).astype(dtype))
+        for dims, orientation in ((2, {"Orientation 2D": 0.7}),
+                                  (3, {"Orientation 3D": (0.3, -0.6, 0.2)})):
+            for anisotropy in (1.0, 0.35):
+                inp = {"Vector": vector, "Scale": 1.7, "Frequency": 2.5,
+                       "Anisotropy": anisotropy, **orientation}
+                for value in gabor._point_outputs(inp, dims, xs.size, np.float64).values():
+                    h.update(np.ascontiguousarray(value).tobytes())
+    return h.hexdigest()
+
+
+def test_gabor_point_kernel_bit_identical_across_numpy_versions():
+    assert gabor_digest() == GABOR_DIGEST, f"numpy {np.__version__}"
