@@ -140,14 +140,17 @@ def _point_outputs(inp: dict, dims: int, n: int, dtype) -> dict[str, Any]:
 # ------------------------------------------------------------------------------------------
 
 
-def _candidates(lo: np.ndarray, hi: np.ndarray, far: np.ndarray):
-    """Per row, the impulses that may be within unit distance of the box [lo, hi] (dims, N):
-    a list of (mask, absolute centre (dims, N), turn hashes, weight), rows in `far` none."""
+def _near_impulses(lo: np.ndarray, hi: np.ndarray, far: np.ndarray):
+    """Per row, the impulses that may be within unit distance of the box [lo, hi] (dims, N),
+    compacted into columns: (count K, absolute centres (K, dims, N), turn hashes (K, t, N),
+    weights (K, N), 0 where a row has fewer than K). Rows in `far` get none."""
     dims, n = lo.shape
+    turns = 1 if dims == 2 else 2
     first = np.floor(lo) - 1.0
     last = np.floor(hi) + 1.0
     span = np.where(far, 0, last - first).max(axis=1).astype(int) if n else np.zeros(dims, int)
-    out = []
+    count = np.zeros(n, dtype=np.int64)
+    store = np.zeros((8, dims + turns + 1, n))
     for offset in itertools.product(*(range(s + 1) for s in span)):
         cell = first + np.asarray(offset, dtype=np.float64)[:, None]
         in_range = ~far & np.all(cell <= last, axis=0)
@@ -158,27 +161,17 @@ def _candidates(lo: np.ndarray, hi: np.ndarray, far: np.ndarray):
             turn, centre, weight = _impulse(cell32, i)
             absolute = cell + np.stack(centre).astype(np.float64)
             gap = np.maximum(0.0, np.maximum(lo - absolute, absolute - hi))
-            near = in_range & ((gap * gap).sum(axis=0) < 1.0 + 1e-3)
-            if near.any():
-                out.append((near, absolute, turn, weight.astype(np.float64)))
-    return out
-
-
-def _gather(cands, n: int):
-    """Columns of the candidates compacted per row: (count, centres (K, dims, N), turns
-    (K, t, N), weights (K, N) zero where a row has fewer than K)."""
-    if not cands:
-        return 0, None, None, None
-    mask = np.stack([c[0] for c in cands])  # (M, N)
-    order = np.argsort(~mask, axis=0, kind="stable")
-    k = int(mask.sum(axis=0).max())
-    order = order[:k]
-    rows = np.arange(n)
-    centres = np.stack([c[1] for c in cands])[order, :, rows].transpose(0, 2, 1)
-    turns = np.stack([np.stack(c[2]).astype(np.float64) for c in cands])[order, :, rows]
-    turns = turns.transpose(0, 2, 1)
-    weights = np.where(mask[order, rows], np.stack([c[3] for c in cands])[order, rows], 0.0)
-    return k, centres, turns, weights
+            rows = np.nonzero(in_range & ((gap * gap).sum(axis=0) < 1.0 + 1e-3))[0]
+            if rows.size == 0:
+                continue
+            slot = count[rows]
+            while slot.max() >= store.shape[0]:
+                store = np.concatenate([store, np.zeros_like(store)])
+            parts = np.concatenate([absolute, np.stack(turn), weight[None]]).astype(np.float64)
+            store[slot, :, rows] = parts[:, rows].T
+            count[rows] += 1
+    k = int(count.max(initial=0))
+    return k, store[:k, :dims], store[:k, dims:dims + turns], store[:k, -1]
 
 
 def _bounds(ar, x, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -232,7 +225,7 @@ def _range_phasor(ar, inp: dict, dims: int, coords, frequency, isotropy):
     hi = np.stack([np.broadcast_to(np.asarray(b[1], np.float64), (n,)) for b in bounds])
     far = ~np.all(np.isfinite(lo) & np.isfinite(hi), axis=0)
     far |= np.any(np.floor(hi) - np.floor(lo) > MAX_SPAN, axis=0)
-    k, centres, turns, weights = _gather(_candidates(lo, hi, far), n)
+    k, centres, turns, weights = _near_impulses(lo, hi, far)
     if dims == 3:
         inp = {**inp}
         inp["_base3d"], inp["_spherical"] = _base_3d(ar, inp, isotropy)
