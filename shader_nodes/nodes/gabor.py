@@ -123,8 +123,9 @@ def _point_outputs(inp: dict, dims: int, n: int, dtype) -> dict[str, Any]:
         orientation = _f32(inp["Orientation 2D"], n)
     else:
         o = [_f32(c, n) for c in inp["Orientation 3D"]]
-        length = np.sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2])
-        orientation = tuple(c / length for c in o)
+        with np.errstate(all="ignore"):  # a zero vector gives NaN, as in Cycles
+            length = np.sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2])
+            orientation = tuple(c / length for c in o)
     with np.errstate(all="ignore"):
         re, im = _point_phasor(coords, frequency, isotropy, orientation)
         norm = F32(NORMALIZATION[dims])
@@ -269,7 +270,28 @@ def _range_outputs(ar, inp: dict, dims: int) -> dict[str, Any]:
     # float32 atan2 lies in [−π_f, π_f], so the kernel's phase is in [0, 1] exactly
     phase = ar.intersect((ar.atan2(im, re) + float(PI_F)) / float(_TWO_PI_F), 0.0, 1.0)
     intensity = ar.sqrt(re * re + im * im) / norm
-    return {"Value": value, "Phase": phase, "Intensity": intensity}
+    outputs = {"Value": value, "Phase": phase, "Intensity": intensity}
+    if dims == 3:
+        nan = _direction_may_be_nan(ar, inp["Orientation 3D"], isotropy, n)
+        if nan.any():
+            anything = ar.from_range(np.where(nan, -np.inf, 0.0), np.where(nan, np.inf, 0.0))
+            outputs = {k: v + anything for k, v in outputs.items()}
+    return outputs
+
+
+def _direction_may_be_nan(ar, orientation, isotropy, n: int) -> np.ndarray:
+    """Rows where Cycles' 3D direction may be NaN: normalize() of a (float32) zero vector,
+    or, with some isotropy, the azimuth acos(x / |(x, y)|) of a direction along ±z (0 / 0,
+    or z / |o| rounding above 1)."""
+    def least(lo, hi):
+        return np.where((lo <= 0.0) & (hi >= 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+
+    (xl, xh), (yl, yh), (zl, zh) = (_bounds(ar, c, n) for c in orientation)
+    planar = np.hypot(least(xl, xh), least(yl, yh))
+    length = np.hypot(planar, least(zl, zh))
+    z_most = np.maximum(np.abs(zl), np.abs(zh))
+    turned = _bounds(ar, isotropy, n)[1] > 0.0
+    return (length < 1e-18) | (turned & (planar <= np.maximum(1e-18, 2.0**-11 * z_most)))
 
 
 @node("ShaderNodeTexGabor")
