@@ -89,3 +89,12 @@ def test_varying_sides_is_refused_at_construction():
     nt.links.new(sep.outputs["X"], tile.inputs["Sides"])
     with pytest.raises(UnsupportedOptionError, match="Sides"):
         api.Sampler(obj)
+
+
+@pytest.mark.parametrize("out", OUTPUTS)
+def test_unlinked_vector_matches_cycles(out):
+    obj = _build("sphere", 5.0, 0.3, True, out)
+    nt = obj.active_material.node_tree
+    tile = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeRadialTiling")
+    nt.links.remove(tile.inputs["Vector"].links[0])
+    _assert_matches(obj)
