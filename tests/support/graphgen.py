@@ -299,6 +299,8 @@ def build_bpy(draw, nt, max_nodes: int = 10, exclude: frozenset = frozenset()
                 v = _default(ch, sock.type)
                 if sock.identifier in const:  # keep the octave count small
                     v = ch.pick(CONST_CHOICES.get(sock.identifier, [0.0, 1.0, 2.0, 2.5, 0.5]))
+                if sock.type == "VECTOR":  # 2D vectors (Radial Tiling) take 2 components
+                    v = v[:len(sock.default_value)]
                 sock.default_value = v
                 entry.append(f"{sock.identifier}={v}")
         bad = BAD_OUTPUTS.get(t, set())
