@@ -74,7 +74,8 @@ def _assert_matches(obj, jumps: bool) -> dict:
         bad, widths = cycles_check.region_violations(sampler, cycles, covered, method, REGIONS)
         assert bad == 0, f"{method}: {bad} Cycles samples outside the bounds"
         stats[method] = float(np.nanmedian(widths))
-    print('STATS', stats)
+    cycles_check.record_stats({"err": stats["max_err"], "off": stats["off"],
+                              **{m: stats[m] for m in METHODS}})
     return stats
 
 

@@ -138,9 +138,13 @@ def assert_matches(obj, bounds: bool = True, jumps=False, unbounded: int | dict 
     ours, cycles, covered = point_errors(obj)
     stats = assert_points_match(ours, cycles, covered, TOL, jumps)
     widths = check_bounds(obj, unbounded=unbounded) if bounds else {}
+    record_stats({"err": stats["max_err"], "off": stats["off"], **widths})
+
+
+def record_stats(stats: dict) -> None:
+    """With AFFINE_BAKE_NODE_STATS set to a file path, append a case's measurements as JSON."""
     path = os.environ.get("AFFINE_BAKE_NODE_STATS")
     if path:
         case = os.environ.get("PYTEST_CURRENT_TEST", "").split(" ")[0]
         with open(path, "a") as fh:
-            fh.write(json.dumps({"case": case, "err": stats["max_err"], "off": stats["off"],
-                                 **widths}) + "\n")
+            fh.write(json.dumps({"case": case, **stats}) + "\n")
