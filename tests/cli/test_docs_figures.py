@@ -21,7 +21,7 @@ import doc_tables  # noqa: E402
 PROSE_TABLES = {
     "baking.md": {"| key | file | content |"},
     "lightfield.md": {"| module | what |"},
-    "api.md": {"| exception | when |", "| node | outputs |"},
+    "api.md": {"| exception | when |", "| node | outputs |", "| node | outputs and limits |"},
     "design.md": {"| folder | bpy | what it is |"},
     "stability.md": {"| file | what |", "| input | Cycles | Affine Bake | test |",
                      "| case | what happens | test |"},
