@@ -157,7 +157,15 @@ def version_props(node: Any, version: tuple) -> dict[str, Any]:
         return {"kernel_rec709_to_rgb": any(_live(lk) for lk in temperature.links)}
     if node.bl_idname == "ShaderNodeBsdfPrincipled" and tuple(version) >= PRINCIPLED_NO_CUTOFF:
         return {"constant_emission_kept": True}
+    if node.bl_idname == "ShaderNodeTexNoise" and tuple(version) >= NOISE_FUSED_OFFSETS:
+        return {"fused_offsets": True}
     return {}
+
+
+# Blender from which Noise's seeded offsets 100 + 100 * hash (distortion, Color's extra
+# channels) are rounded once, as a fused multiply-add (measured: 5.1.2 and 5.2.4 match it
+# to 6e-5 where two roundings were off by up to 2e-3, and by 1.9 with Distortion 3)
+NOISE_FUSED_OFFSETS = (5, 1, 0)
 
 
 # Blender from which a Principled BSDF's emission is compiled when Emission Color and

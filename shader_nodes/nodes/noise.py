@@ -67,12 +67,18 @@ def _scalar(ar: Any, x: Any, name: str) -> float:
 CONSTANT_HALO = 2.0**-18  # the halo of a chain of about 8 operations
 
 
-def random_offset(seed: float, dims: int) -> list[float]:
-    """Cycles' random_floatN_offset: per-axis offsets in [100, 200] from a seed (float32)."""
+def random_offset(seed: float, dims: int, fused: bool = False) -> list[float]:
+    """Cycles' random_floatN_offset: per-axis offsets 100 + 100 * hash in [100, 200].
+
+    fused: one rounding to float32 (a fused multiply-add, as Blender 5.1+ computes it)
+    instead of two; they differ by one ulp on some axes, which high octaves magnify."""
     if dims == 1:
-        return [float(F32(100.0) + chash.hash_float_to_float(F32(seed)) * F32(100.0))]
-    return [float(F32(100.0) + chash.hash_float2_to_float(F32(seed), F32(axis)) * F32(100.0))
-            for axis in range(dims)]
+        hashes = [chash.hash_float_to_float(F32(seed))]
+    else:
+        hashes = [chash.hash_float2_to_float(F32(seed), F32(axis)) for axis in range(dims)]
+    if fused:  # float64 holds 100 * hash + 100 exactly, so rounding it once is the fma
+        return [float(F32(100.0 + float(h) * 100.0)) for h in hashes]
+    return [float(F32(100.0) + F32(h) * F32(100.0)) for h in hashes]
 
 
 def _octaves(detail: float) -> tuple[int, float]:
@@ -223,7 +229,7 @@ def _coords(ar: Any, inp: dict, dims: int, scale: Any) -> list[Any]:
     return _scale(ar, _vround(ar, pick), scale)
 
 
-def _distort(ar: Any, p: list[Any], distortion: Any) -> list[Any]:
+def _distort(ar: Any, p: list[Any], distortion: Any, fused: bool) -> list[Any]:
     """p + distortion * (snoise(p + o_0), ..., snoise(p + o_{d-1})) with seeded offsets."""
     if isinstance(distortion, (int, float)) and distortion == 0.0:
         return p
@@ -234,7 +240,7 @@ def _distort(ar: Any, p: list[Any], distortion: Any) -> list[Any]:
     dims = len(p)
     out = []
     for axis, seed in enumerate(_DISTORT_SEEDS[dims]):
-        off = random_offset(seed, dims)
+        off = random_offset(seed, dims, fused)
         shifted = _vround(ar, [c + o for c, o in zip(p, off, strict=False)])
         out.append(_r32(ar, p[axis] + _r32(ar, _noise(ar, shifted) * distortion)))
     return out
@@ -243,7 +249,8 @@ def _distort(ar: Any, p: list[Any], distortion: Any) -> list[Any]:
 @node("ShaderNodeTexNoise")
 def tex_noise(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]:
     """Noise Texture: a fractal of Perlin noise at (Vector, W) * Scale, optionally distorted;
-    Color adds two more fractals at seeded offsets."""
+    Color adds two more fractals at seeded offsets (`fused_offsets`: Blender 5.1+'s
+    rounding of them, set by the translator)."""
     dims = DIMS[nd.props.get("noise_dimensions", "3D")]
     kind = nd.props.get("noise_type", "FBM")
     normalize = bool(nd.props.get("normalize", True))
@@ -253,12 +260,13 @@ def tex_noise(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]:
     offset = _scalar(ar, inp["Offset"], "Offset")
     gain = _scalar(ar, inp["Gain"], "Gain")
     p = _coords(ar, inp, dims, inp["Scale"])
-    p = _distort(ar, p, inp["Distortion"])
+    fused = bool(nd.props.get("fused_offsets", False))
+    p = _distort(ar, p, inp["Distortion"], fused)
     args = (kind, detail, roughness, lacunarity, offset, gain, normalize)
     value = noise_select(ar, p, *args)
     color = [value]
     for seed in _COLOR_SEEDS[dims]:
-        off = random_offset(seed, dims)
+        off = random_offset(seed, dims, fused)
         shifted = _vround(ar, [c + o for c, o in zip(p, off, strict=True)])
         color.append(noise_select(ar, shifted, *args))
     return {"Fac": value, "Color": tuple(color)}

@@ -13,7 +13,7 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from affine_bake.aa_core import arithmetic  # noqa: E402
-from affine_bake.shader_nodes import ir  # noqa: E402
+from affine_bake.shader_nodes import ir, translate  # noqa: E402
 from affine_bake.shader_nodes.nodes import noise as nz  # noqa: E402
 from affine_bake.tests.support import oracle  # noqa: E402
 
@@ -76,6 +76,13 @@ def _build(obj, settings: dict, values: dict, white: bool = False):
     return mat
 
 
+def _props(mat, settings: dict) -> dict:
+    """The node settings plus what the translator adds for the running Blender."""
+    tex = next(n for n in mat.node_tree.nodes
+               if n.bl_idname in ("ShaderNodeTexNoise", "ShaderNodeTexWhiteNoise"))
+    return {**settings, **translate.version_props(tex, bpy.app.version)}
+
+
 def _cycles_coords(obj, res: int) -> np.ndarray:
     """Cycles' own Object coordinates at its bake samples: (res*res, 3) float32."""
     mat, col = oracle.emission_material("Coords")
@@ -123,9 +130,9 @@ def _ours(settings: dict, values: dict, coords: np.ndarray, white: bool = False)
 def _compare(scenes, settings, values, white=False):
     errs = []
     for obj, coords, covered in scenes.values():
-        _build(obj, settings, values, white)
+        props = _props(_build(obj, settings, values, white), settings)
         cycles = oracle.bake_emit(obj, resolution=RES).reshape(-1, 3).astype(np.float64)
-        ours = _ours(settings, values, coords, white)
+        ours = _ours(props, values, coords, white)
         scale = np.maximum(1.0, np.abs(cycles))
         errs.append((np.abs(ours - cycles) / scale)[covered])
     return np.concatenate(errs)
@@ -140,6 +147,17 @@ def test_noise_points_match_cycles(scenes, settings, values):
     # Ridged fold on a handful of texels
     assert bad <= 0.01, f"{bad:.3%} texels beyond 1e-4 (max {err.max():.2e})"
     assert np.median(err) < 1e-5
+
+
+def test_noise_offsets_rounding_follows_blender(scenes):
+    """Blender 5.1+ rounds the seeded offsets 100 + 100 * hash once (a fused multiply-add);
+    the translator tells the node which rounding the running Blender uses."""
+    obj = scenes["plane"][0]
+    mat = _build(obj, {"noise_dimensions": "3D"}, {"Distortion": 3.0})
+    graph = translate.translate(mat)
+    props = next(n.props for n in graph.nodes.values() if n.type == "ShaderNodeTexNoise")
+    assert props.get("fused_offsets", False) == (bpy.app.version >= (5, 1, 0))
+    assert nz.random_offset(0, 3, fused=True)[2] != nz.random_offset(0, 3)[2]
 
 
 @pytest.mark.parametrize("scale", [3.0e5, 2.0e6])
@@ -210,10 +228,10 @@ def _region_bounds(method, settings, values, regions, white=False):
 def _violations(method, settings, values, regions=8, per_region=8, white=False):
     oracle.reset_scene()
     obj = oracle.add_plane()
-    _build(obj, settings, values, white)
+    props = _props(_build(obj, settings, values, white), settings)
     res = regions * per_region
     cycles = oracle.bake_emit(obj, resolution=res).astype(np.float64)
-    blo, bhi = _region_bounds(method, settings, values, regions, white)
+    blo, bhi = _region_bounds(method, props, values, regions, white)
     rl = np.repeat(np.repeat(blo, per_region, 0), per_region, 1)
     rh = np.repeat(np.repeat(bhi, per_region, 0), per_region, 1)
     bad = (cycles < rl) | (cycles > rh) | np.isnan(rl)
