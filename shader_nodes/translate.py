@@ -126,12 +126,19 @@ def _target_socket(material: Any, target: str) -> Any:
 
 
 def version_gap(bl_idname: str, props: dict, version: tuple,
-                linked: frozenset = frozenset()) -> str | None:
+                linked: frozenset = frozenset(), values: dict | None = None) -> str | None:
     """Why a supported node does not match Cycles of Blender `version` (None if it does).
 
-    The node maths follow Cycles 5.x; where an older Cycles computes a node differently and
+    The node maths follow Cycles 5.x; where another Cycles computes a node differently and
     that difference is not modelled, the bake refuses (docs/versions.md lists them).
-    `linked`: identifiers of the node's linked inputs."""
+    `linked`: identifiers of the node's linked inputs; `values`: its unlinked inputs'
+    own values by identifier."""
+    values = values or {}
+    if (bl_idname == "ShaderNodeTexBrick" and tuple(version) >= BRICK_FLOAT_CELLS
+            and values.get("Row Height") == 0.0):
+        return (f"Blender {'.'.join(map(str, version[:2]))}'s Brick Texture with Row Height "
+                "0 computes NaN (0 x infinity) for its Fac and Color, which Affine Bake does "
+                "not carry through a material; set a Row Height other than 0")
     if (bl_idname == "ShaderNodeTexVoronoi" and tuple(version) < (5, 0, 0)
             and props.get("voronoi_dimensions", "3D") != "1D"):
         return (f"Blender {'.'.join(map(str, version[:2]))}'s Voronoi hashes 2D-4D cells with "
@@ -159,7 +166,15 @@ def version_props(node: Any, version: tuple) -> dict[str, Any]:
         return {"constant_emission_kept": True}
     if node.bl_idname == "ShaderNodeTexNoise" and tuple(version) >= NOISE_FUSED_OFFSETS:
         return {"fused_offsets": True}
+    if node.bl_idname == "ShaderNodeTexBrick" and tuple(version) >= BRICK_FLOAT_CELLS:
+        return {"nan_brick_x": True}
     return {}
+
+
+# Blender from which Brick's row and brick numbers are floats: a zero Brick Width makes x
+# NaN (measured on 5.1.2 and 5.2.4: Fac is the row's mortar, 0 where 5.0.1 bakes 1) and a
+# zero Row Height makes Fac and Color NaN (baked 0)
+BRICK_FLOAT_CELLS = (5, 1, 0)
 
 
 # Blender from which Noise's seeded offsets 100 + 100 * hash (distortion, Color's extra
@@ -300,7 +315,9 @@ class _Translator:
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}")
         elif gap := version_gap(node.bl_idname, props, bpy.app.version, frozenset(
-                s.identifier for s in node.inputs if any(_live(lk) for lk in s.links))):
+                s.identifier for s in node.inputs if any(_live(lk) for lk in s.links)),
+                {s.identifier: _default_value(s) for s in node.inputs
+                 if not any(_live(lk) for lk in s.links)}):
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}: {gap}")
             self.version_gaps += 1

@@ -84,6 +84,8 @@ def _tint_noise_range(ar, px, py, width, height, layout):
             row_ok = (row <= r1) & ~too_wide
             bw, off = _row_layout(np.where(row_ok, row, 0.0), w, *layout)
             b0, b1 = _floor_range(x_lo + off, x_hi + off, bw)
+            zero_bw = bw == 0  # Cycles: the brick is INT_MIN (the row's tint shows)
+            b0, b1 = np.where(zero_bw, INT_MIN, b0), np.where(zero_bw, INT_MIN, b1)
             too_wide |= row_ok & (~np.isfinite(b0) | ~np.isfinite(b1) | (b1 - b0 >= MAX_BRICKS))
             for db in range(MAX_BRICKS):
                 ok = row_ok & (b0 + db <= b1) & ~too_wide
@@ -136,6 +138,10 @@ def brick_texture(ar, node, inp: dict[str, Any], ctx) -> dict[str, Any]:
     x = ar.select(ar.ne(bw, 0.0), bw * ar.fract(ar.safe_divide(px + offset, bw)), px + offset)
     y = ar.select(h_ok, height * ar.fract(ar.safe_divide(py, height)), py)
     min_dist = ar.min(ar.min(x, y), ar.min(bw - x, height - y))
+    if props.get("nan_brick_x", False):
+        # Blender 5.1+ keeps the brick number a float: with bw = 0, x = px - 0 · inf is
+        # NaN and Cycles' min (a < b ? a : b) drops it, leaving the row's own mortar
+        min_dist = ar.select(ar.ne(bw, 0.0), min_dist, ar.min(y, height - y))
     f = _mortar(ar, min_dist, inp["Mortar Size"], inp["Mortar Smooth"])
     n_lo, n_hi = _tint_noise_range(ar, px, py, width, height, layout_f)
     b_lo, b_hi = ar.bounds(inp["Bias"])

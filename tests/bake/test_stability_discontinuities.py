@@ -158,22 +158,27 @@ def test_bake_reports_jumps(name):
     assert chk["outside"] == 0
 
 
-def _brick_squashed_to_zero(nt):
+def _brick_squashed_to_zero(nt, out="Fac"):
     t = nt.nodes.new("ShaderNodeTexBrick")
     t.offset_frequency, t.squash_frequency, t.offset, t.squash = 1, 1, 0.0, 0.0
     nt.links.new(su.uv_vector(nt), t.inputs["Vector"])
-    return t.outputs["Fac"]
+    return t.outputs[out]
 
 
-def test_brick_zero_width_matches_cycles():
-    """Brick width 0 (squash 0): Cycles keeps x = px + offset and bakes mortar (Fac 1);
-    found by test_random_graphs (points were 0 from 0 * NaN), fixed in brick.py."""
+@pytest.mark.parametrize("out", ["Fac", "Color"])
+def test_brick_zero_width_matches_cycles(out):
+    """Brick width 0 (squash 0): Blender 5.0 keeps x = px + offset and bakes mortar (Fac 1);
+    5.1+ makes x NaN, which Cycles' min drops, so Fac is the row's mortar and Color the
+    row's tint (brick INT_MIN). Points match and Cycles' samples lie in the bounds (found
+    by test_random_graphs)."""
     from affine_bake.tests.support import cycles_check
 
     obj = su.fresh_plane()
-    su.emit_material(obj, _brick_squashed_to_zero)
-    ours, cycles, covered = cycles_check.point_errors(obj, resolution=8)
+    su.emit_material(obj, lambda nt: _brick_squashed_to_zero(nt, out))
+    ours, cycles, covered = cycles_check.point_errors(obj, resolution=32)
     assert np.abs(ours - cycles)[covered].max() < 1e-4
+    for m in su.METHODS:
+        assert su.cycles_violations(obj, m, regions=4, per_region=2)[0] == 0, m
 
 
 def _brick_zero_row_height(nt):
@@ -197,6 +202,28 @@ def test_brick_zero_row_height_matches_cycles():
     su.assert_sound(su.measure(s, *su.grid_boxes(8), k=5))
     for m in su.METHODS:
         assert su.cycles_violations(obj, m, regions=4, per_region=2)[0] == 0, m
+
+
+def test_brick_zero_row_height_refused_from_blender_5_1():
+    """5.1+ computes NaN for a Brick with Row Height 0 (0 x infinity): refused up front,
+    naming the node; older Blenders bake it (test above)."""
+    from affine_bake import api
+    from affine_bake.shader_nodes import translate
+    from affine_bake.shader_nodes.errors import UnsupportedVersionError
+
+    assert "Row Height 0" in translate.version_gap(
+        "ShaderNodeTexBrick", {}, (5, 1, 2), values={"Row Height": 0.0})
+    assert translate.version_gap("ShaderNodeTexBrick", {}, (5, 0, 1),
+                                 values={"Row Height": 0.0}) is None
+    assert translate.version_gap("ShaderNodeTexBrick", {}, (5, 2, 4),
+                                 values={"Row Height": 0.25}) is None
+    obj = su.fresh_plane()
+    su.emit_material(obj, _brick_zero_row_height)
+    if bpy.app.version < translate.BRICK_FLOAT_CELLS:
+        api.Sampler(obj)
+        return
+    with pytest.raises(UnsupportedVersionError, match="'Brick Texture'.*Row Height 0"):
+        api.Sampler(obj)
 
 
 def _brick_negative(nt):
