@@ -24,6 +24,7 @@ import numpy as np
 from . import ir, mesh, registry
 from .errors import BakeInputError, TargetError, UnsupportedNodeError, UnsupportedVersionError
 from .nodes import load_all
+from .nodes.image import associate_float_pixels
 from .values import CONVERT, TARGET, convert_constant
 
 TARGET_NODE = "affine_bake:Target"
@@ -156,8 +157,14 @@ def version_gap(bl_idname: str, props: dict, version: tuple,
     return None
 
 
-def version_props(node: Any, version: tuple) -> dict[str, Any]:
-    """Settings that tell a node function which Blender's maths to follow."""
+def version_props(node: Any, version: tuple, props: dict | None = None) -> dict[str, Any]:
+    """Settings that tell a node function which Blender's maths to follow (`props`: the
+    node's extracted ones, which some replace)."""
+    if (node.bl_idname == "ShaderNodeTexImage" and tuple(version) >= FLOAT_IMAGE_ASSOCIATED
+            and props is not None and props.get("pixels") is not None
+            and _float_alpha_straight(node.image)):
+        alpha = next(s for s in node.outputs if s.identifier == "Alpha")
+        return associate_float_pixels(props["pixels"], any(_live(lk) for lk in alpha.links))
     if (node.bl_idname == "ShaderNodeBlackbody"
             and BLACKBODY_KERNEL_MATRIX[0] <= tuple(version) < BLACKBODY_KERNEL_MATRIX[1]):
         temperature = next(s for s in node.inputs if s.identifier == "Temperature")
@@ -176,6 +183,20 @@ def version_props(node: Any, version: tuple) -> dict[str, Any]:
 # zero Row Height makes Fac and Color NaN (baked 0)
 BRICK_FLOAT_CELLS = (5, 1, 0)
 
+
+def _float_alpha_straight(image: Any) -> bool:
+    """A float image whose colours Cycles 5.2+ associates with alpha at load."""
+    settings = image.colorspace_settings
+    is_data = bool(getattr(settings, "is_data", False)) or settings.name == "Non-Color"
+    return (image.is_float and not is_data
+            and getattr(image, "alpha_mode", "STRAIGHT") not in ("CHANNEL_PACKED", "NONE",
+                                                                   "PREMUL"))
+
+
+# Blender from which Cycles multiplies a float image's colours by its alpha at load, as it
+# does byte images' (measured: 5.2.4's Closest lookup of a straight float image is colour x
+# alpha to 3e-8; 5.0.1 keeps the straight colour)
+FLOAT_IMAGE_ASSOCIATED = (5, 2, 0)
 
 # Blender from which Noise's seeded offsets 100 + 100 * hash (distortion, Color's extra
 # channels) are rounded once, as a fused multiply-add (measured: 5.1.2 and 5.2.4 match it
@@ -321,7 +342,7 @@ class _Translator:
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}: {gap}")
             self.version_gaps += 1
-        props.update(version_props(node, bpy.app.version))
+        props.update(version_props(node, bpy.app.version, props))
         irn = ir.Node(name, node.bl_idname, props=props, label=node.label,
                       output_types={s.identifier: s.type for s in node.outputs})
         self.graph.add(irn)  # before recursion: a cycle cannot loop forever

@@ -72,6 +72,14 @@ def image_props(bl_node: Any) -> dict[str, Any]:
             "unassociate": unassociate}
 
 
+def associate_float_pixels(px: np.ndarray, alpha_linked: bool) -> dict[str, Any]:
+    """Props of a float image whose colours Cycles multiplies by alpha at load (float32),
+    dividing by it again after the lookup where the Alpha output is used."""
+    out = px.copy()
+    out[..., :3] = px[..., :3] * px[..., 3:4]
+    return {"pixels": out, "unassociate": bool(alpha_linked)}
+
+
 def _premultiply_bytes(px: np.ndarray) -> np.ndarray:
     """Cycles' load-time alpha association of byte images, in integer byte arithmetic."""
     b = np.rint(px * 255.0).astype(np.int64)

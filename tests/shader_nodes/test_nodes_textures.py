@@ -228,9 +228,12 @@ def test_translucent_image_colour_is_premultiplied_like_cycles(kind, interpolati
     _assert_matches(_build("sphere", "ShaderNodeTexImage", props, {}, "Color", "UV"))
 
 
+@pytest.mark.parametrize("kind", (("byte", "sRGB"), ("float", "Linear Rec.709")))
 @pytest.mark.parametrize("out", ("Color", "Alpha"))
-def test_translucent_image_with_alpha_used_is_unassociated_like_cycles(out):
-    props = {"image": ("byte", "sRGB", True), "interpolation": "Linear", "extension": "REPEAT"}
+def test_translucent_image_with_alpha_used_is_unassociated_like_cycles(out, kind):
+    """Byte images (and float ones from Blender 5.2) are associated at load; with Alpha
+    used, Cycles divides the looked-up colour by alpha again."""
+    props = {"image": (*kind, True), "interpolation": "Linear", "extension": "REPEAT"}
     obj = _build("plane", "ShaderNodeTexImage", props, {}, out, "Object")
     nt = obj.active_material.node_tree
     tex = nt.nodes["Image Texture"]
