@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..bake import SlicedJob
-from ..shader_nodes.errors import BakeInputError
+from ..shader_nodes.errors import BakeInputError, UnsupportedVersionError
 from .base import JobOutcome, check_out_folder, refuse_existing
 from .request import Request, scene_fields
 
@@ -365,6 +365,11 @@ def light_field_sampler(obj, scene=None, grid=None, lighting=None, material=None
     shading.ensure_registered()
     material = translate.resolve_material(obj, material)
     graph = translate.translate(material, target)
+    gaps = shading.version_gaps(graph, bpy.app.version)
+    if gaps:
+        raise UnsupportedVersionError(f"material {material.name!r} uses node(s) the light "
+                                      "field cannot shade as this Blender does: "
+                                      + "; ".join(gaps))
     data = translate.extract_mesh(obj, material, uv_map)
     if grid is None:
         grid = grid_from_scene(scene, target=obj, **grid_kw)

@@ -387,6 +387,35 @@ def _const_input(node: ir.Node, name: str):
     return v  # a Link, a plain constant or None
 
 
+# Blender from which the Principled BSDF's diffuse under its dielectric specular layer is
+# not what principled_lut models (measured on 5.3.1: 0.09% darker at Specular IOR Level
+# 0.5, 0.08% brighter at 1, equal with the layer off; 4.5-5.2 match to 1e-7)
+PRINCIPLED_LAYERING_CHANGED = (5, 3, 0)
+
+
+def version_gaps(graph: ir.Graph, version: tuple) -> list[str]:
+    """The nodes whose light-field shading does not follow Blender `version`, with why."""
+    if tuple(version) < PRINCIPLED_LAYERING_CHANGED:
+        return []
+    out = []
+    for node in graph.nodes.values():
+        if node.type != "ShaderNodeBsdfPrincipled":
+            continue
+        metallic = _const_input(node, "Metallic")
+        level = _const_input(node, "Specular IOR Level")
+        ior = _const_input(node, "IOR")
+        if ((isinstance(metallic, (int, float)) and metallic >= 1.0)
+                or (isinstance(level, (int, float)) and level <= 0.0)
+                or (isinstance(ior, (int, float)) and ior == 1.0)):
+            continue  # no dielectric layer over the diffuse
+        out.append(f"node {node.name!r} (type ShaderNodeBsdfPrincipled): Blender "
+                   f"{'.'.join(map(str, version[:2]))} weights the diffuse under the "
+                   "dielectric specular layer differently from the albedo table Affine "
+                   "Bake models (up to 1e-3); bake this light field in Blender 5.2 or "
+                   "older, or use Metallic 1 or Specular IOR Level 0")
+    return out
+
+
 def shading_warnings(graph: ir.Graph) -> list[str]:
     """Static warnings for what the shading approximates or ignores in this graph."""
     from ..shader_nodes.nodes.shader import NO_EMISSION_SHADERS

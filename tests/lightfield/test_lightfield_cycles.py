@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import warnings
 
+import bpy
 import numpy as np
 import pytest
 
@@ -184,3 +185,22 @@ def test_view_dependence_of_a_diffuse_box_at_wide_baseline():
     b = s.bounds(np.array([[0.1, 0.1, 0.0, 0.0]]), np.array([[0.2, 0.2, 8.0, 8.0]]))
     lo, hi, dep = b.lo, b.hi, b.view_dependence
     assert np.all(hi - lo < 1e-4) and np.all(dep <= hi - lo)
+
+
+def test_principled_layering_refused_from_blender_5_3():
+    """5.3 weights the Principled diffuse under the dielectric layer differently from the
+    modelled albedo table: such light fields are refused there, naming the node; a
+    metallic one (no dielectric layer) still bakes."""
+    from affine_bake.lightfield import shading
+    from affine_bake.shader_nodes import translate
+    from affine_bake.shader_nodes.errors import UnsupportedVersionError
+
+    sc, obj, mat, grid = scenes.light_field_scene(principled_dielectric)
+    graph = translate.translate(mat)
+    assert shading.version_gaps(graph, (5, 2, 4)) == []
+    assert "Principled BSDF" in shading.version_gaps(graph, (5, 3, 1))[0]
+    if bpy.app.version >= shading.PRINCIPLED_LAYERING_CHANGED:
+        with pytest.raises(UnsupportedVersionError, match="'Principled BSDF'"):
+            light_field_sampler(obj, sc, grid=grid)
+    metal = translate.translate(scenes.light_field_scene(principled_multi_metal)[2])
+    assert shading.version_gaps(metal, (5, 3, 1)) == []
