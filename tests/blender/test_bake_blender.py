@@ -8,6 +8,7 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from affine_bake.bake import bake_texture  # noqa: E402
+from affine_bake.bake.texels import COVERED_MIN  # noqa: E402
 from affine_bake.tests.support import oracle  # noqa: E402
 
 api = pytest.importorskip("affine_bake.api")
@@ -76,12 +77,20 @@ def test_create_image_datablock(plane_bake):
     assert create_image(r, "baked") == img  # reused
 
 
+# Blender from which Cycles' bake writes every texel a face overlaps, not only those whose
+# centre lies on one (measured: 5.3.1 covers all 32 x 32 texels of the UV sphere, 5.2.4
+# leaves the two pole rows of each end empty)
+CYCLES_BAKES_OVERLAPPED = (5, 3, 0)
+
+
 def test_sphere_coverage_and_margin(tmp_path):
     oracle.reset_scene()
     obj = oracle.add_uv_sphere()
     obj.data.materials.append(uv_material())
     r = bake_texture(api.Sampler(obj), resolution=32, margin=1)
     covered = oracle.bake_coverage(obj, 32)
-    ours = r.coverage > 0.5
+    # Cycles bakes the texels whose centre lies on a face; 5.3 every texel a face overlaps
+    # (at the face point nearest the centre), which is the set our bake writes
+    ours = r.coverage > (0.5 if bpy.app.version < CYCLES_BAKES_OVERLAPPED else COVERED_MIN)
     assert (ours != covered).mean() < 0.05  # edges differ only where texels are split
     assert r.stats["certified_max_error"] <= r.stats["tolerance"]
