@@ -194,9 +194,9 @@ def _float_alpha_straight(image: Any) -> bool:
 
 
 # Blender from which Cycles multiplies a float image's colours by its alpha at load, as it
-# does byte images' (measured: 5.2.4's Closest lookup of a straight float image is colour x
-# alpha to 3e-8; 5.0.1 keeps the straight colour)
-FLOAT_IMAGE_ASSOCIATED = (5, 2, 0)
+# does byte images' (measured: 5.1.2's and 5.2.4's Closest lookup of a straight float image
+# is colour x alpha to 3e-8; 5.0.1 keeps the straight colour)
+FLOAT_IMAGE_ASSOCIATED = (5, 1, 0)
 
 # Blender from which Noise's seeded offsets 100 + 100 * hash (distortion, Color's extra
 # channels) are rounded once, as a fused multiply-add (measured: 5.1.2 and 5.2.4 match it

@@ -231,7 +231,7 @@ def test_translucent_image_colour_is_premultiplied_like_cycles(kind, interpolati
 @pytest.mark.parametrize("kind", (("byte", "sRGB"), ("float", "Linear Rec.709")))
 @pytest.mark.parametrize("out", ("Color", "Alpha"))
 def test_translucent_image_with_alpha_used_is_unassociated_like_cycles(out, kind):
-    """Byte images (and float ones from Blender 5.2) are associated at load; with Alpha
+    """Byte images (and float ones from Blender 5.1) are associated at load; with Alpha
     used, Cycles divides the looked-up colour by alpha again."""
     props = {"image": (*kind, True), "interpolation": "Linear", "extension": "REPEAT"}
     obj = _build("plane", "ShaderNodeTexImage", props, {}, out, "Object")
