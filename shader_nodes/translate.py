@@ -24,7 +24,7 @@ import numpy as np
 from . import ir, mesh, registry
 from .errors import BakeInputError, TargetError, UnsupportedNodeError, UnsupportedVersionError
 from .nodes import load_all
-from .nodes.image import associate_float_pixels
+from .nodes.image import associate_float_pixels, float_alpha_straight
 from .values import CONVERT, TARGET, convert_constant
 
 TARGET_NODE = "affine_bake:Target"
@@ -162,9 +162,8 @@ def version_props(node: Any, version: tuple, props: dict | None = None) -> dict[
     node's extracted ones, which some replace)."""
     if (node.bl_idname == "ShaderNodeTexImage" and tuple(version) >= FLOAT_IMAGE_ASSOCIATED
             and props is not None and props.get("pixels") is not None
-            and _float_alpha_straight(node.image)):
-        alpha = next(s for s in node.outputs if s.identifier == "Alpha")
-        return associate_float_pixels(props["pixels"], any(_live(lk) for lk in alpha.links))
+            and float_alpha_straight(node.image)):
+        return {"pixels": associate_float_pixels(props["pixels"])}
     if (node.bl_idname == "ShaderNodeBlackbody"
             and BLACKBODY_KERNEL_MATRIX[0] <= tuple(version) < BLACKBODY_KERNEL_MATRIX[1]):
         temperature = next(s for s in node.inputs if s.identifier == "Temperature")
@@ -182,15 +181,6 @@ def version_props(node: Any, version: tuple, props: dict | None = None) -> dict[
 # NaN (measured on 5.1.2 and 5.2.4: Fac is the row's mortar, 0 where 5.0.1 bakes 1) and a
 # zero Row Height makes Fac and Color NaN (baked 0)
 BRICK_FLOAT_CELLS = (5, 1, 0)
-
-
-def _float_alpha_straight(image: Any) -> bool:
-    """A float image whose colours Cycles 5.2+ associates with alpha at load."""
-    settings = image.colorspace_settings
-    is_data = bool(getattr(settings, "is_data", False)) or settings.name == "Non-Color"
-    return (image.is_float and not is_data
-            and getattr(image, "alpha_mode", "STRAIGHT") not in ("CHANNEL_PACKED", "NONE",
-                                                                   "PREMUL"))
 
 
 # Blender from which Cycles multiplies a float image's colours by its alpha at load, as it

@@ -65,19 +65,29 @@ def image_props(bl_node: Any) -> dict[str, Any]:
                    and getattr(image, "alpha_mode", "STRAIGHT") not in ("CHANNEL_PACKED", "NONE"))
     if premultiply:
         px = _premultiply_bytes(px)
-    # Cycles divides by alpha after the lookup only where the Alpha output is used
+    # Cycles divides by alpha after the lookup only where the Alpha output is used; a
+    # straight float image too, though 5.0 does not associate it at load (measured)
     alpha_out = bl_node.outputs.get("Alpha") if hasattr(bl_node, "outputs") else None
-    unassociate = bool(premultiply and alpha_out is not None and alpha_out.is_linked)
+    unassociate = bool((premultiply or float_alpha_straight(image))
+                       and alpha_out is not None and alpha_out.is_linked)
     return {"image": image.name, "pixels": px, "srgb_after": srgb_after,
             "unassociate": unassociate}
 
 
-def associate_float_pixels(px: np.ndarray, alpha_linked: bool) -> dict[str, Any]:
-    """Props of a float image whose colours Cycles multiplies by alpha at load (float32),
-    dividing by it again after the lookup where the Alpha output is used."""
+def float_alpha_straight(image: Any) -> bool:
+    """A float colour image with straight alpha (Blender 5.1+ associates it at load)."""
+    settings = image.colorspace_settings
+    is_data = bool(getattr(settings, "is_data", False)) or settings.name == "Non-Color"
+    return bool(image.is_float and not is_data
+                and getattr(image, "alpha_mode", "STRAIGHT") not in ("CHANNEL_PACKED", "NONE",
+                                                                       "PREMUL"))
+
+
+def associate_float_pixels(px: np.ndarray) -> np.ndarray:
+    """A float image's texels with colour x alpha, as Cycles 5.1+ loads them (float32)."""
     out = px.copy()
     out[..., :3] = px[..., :3] * px[..., 3:4]
-    return {"pixels": out, "unassociate": bool(alpha_linked)}
+    return out
 
 
 def _premultiply_bytes(px: np.ndarray) -> np.ndarray:
