@@ -169,7 +169,8 @@ def version_props(node: Any, version: tuple, props: dict | None = None) -> dict[
         temperature = next(s for s in node.inputs if s.identifier == "Temperature")
         return {"kernel_rec709_to_rgb": any(_live(lk) for lk in temperature.links)}
     if node.bl_idname == "ShaderNodeBsdfPrincipled" and tuple(version) >= PRINCIPLED_NO_CUTOFF:
-        return {"constant_emission_kept": True}
+        colour = next(s for s in node.inputs if s.identifier == "Emission Color")
+        return {"constant_emission_kept": True, "emission_color_own": _default_value(colour)}
     if node.bl_idname == "ShaderNodeTexNoise" and tuple(version) >= NOISE_FUSED_OFFSETS:
         return {"fused_offsets": True}
     if node.bl_idname == "ShaderNodeTexBrick" and tuple(version) >= BRICK_FLOAT_CELLS:
@@ -197,7 +198,9 @@ NOISE_FUSED_OFFSETS = (5, 1, 0)
 # Blender from which a Principled BSDF's emission is compiled when Emission Color and
 # Strength are both constant, whatever their values (measured: 5.2.4 emits 1e-9 x 1e6 and
 # (-1, -0.5, -1) x 2, yet still drops (-1, -1, -1) x a linked strength; 5.1.2 and older
-# skip each constant at most CLOSURE_WEIGHT_CUTOFF)
+# skip each constant at most CLOSURE_WEIGHT_CUTOFF); and a linked Color with a constant
+# Strength at most the cutoff emits the Color socket's own value x Strength (measured on
+# 5.2.4: (0.2, 0.5, 0.7) x -1 and x 1e-6; 5.1.2 emits 0)
 PRINCIPLED_NO_CUTOFF = (5, 2, 0)
 
 # Blenders whose Blackbody kernel applies rec709_to_rgb, [from, to) (measured: 5.1.2 and

@@ -115,20 +115,23 @@ def _principled_compile(graph: ir.Graph, nd: ir.Node) -> ir.Node:
     return replace(nd, props={**nd.props, "cycles_constant": const})
 
 
-def _gate(ar: Any, emission: tuple, value: Any, on_max: bool) -> tuple:
+def _gate(ar: Any, emission: tuple, value: Any, on_max: bool, off: tuple | None = None) -> tuple:
     """emission where the constant `value` (its largest component if on_max) exceeds
-    WEIGHT_CUTOFF, else 0; over a range still undecided, the union of both."""
+    WEIGHT_CUTOFF, else `off` (0 if None); over a range still undecided, the union."""
     top = value
     if on_max:
         top = ar.max(ar.max(value[0], value[1]), value[2])
     on = ar.gt(top, WEIGHT_CUTOFF)
-    return tuple(ar.select(on, e, 0.0) for e in emission)
+    off = off if off is not None else (0.0,) * len(emission)
+    return tuple(ar.select(on, e, o) for e, o in zip(emission, off, strict=True))
 
 
 def _emission_compiled(ar: Any, nd: Any, emission: tuple, inp: dict) -> tuple:
     """Principled's emission as Cycles compiles it (has_surface_emission). Blender 5.2
     (props "constant_emission_kept", set by the translator) keeps an emission whose Color
-    and Strength are both constant, whatever their values; one constant still gates."""
+    and Strength are both constant, whatever their values; one constant still gates, but
+    a gated constant Strength with a linked Color emits the Color socket's own value
+    (props "emission_color_own") times Strength instead of 0."""
     const = nd.props.get("cycles_constant")
     if const is None:  # a node not compiled by compile_graph: unlinked inputs only
         const = [i for i in EMISSION_INPUTS if not isinstance(nd.inputs.get(i), ir.Link)]
@@ -137,7 +140,12 @@ def _emission_compiled(ar: Any, nd: Any, emission: tuple, inp: dict) -> tuple:
     if "Emission Color" in const:
         emission = _gate(ar, emission, inp["Emission Color"], True)
     if "Emission Strength" in const:
-        emission = _gate(ar, emission, inp["Emission Strength"], False)
+        own = nd.props.get("emission_color_own")
+        off = None
+        if own is not None and "Emission Color" not in const:
+            weight = inp["Emission Strength"] * ar.clamp(inp["Alpha"], 0.0, 1.0)
+            off = tuple(weight * float(c) for c in own[:3])
+        emission = _gate(ar, emission, inp["Emission Strength"], False, off)
     return emission
 
 

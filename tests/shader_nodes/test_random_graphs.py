@@ -19,7 +19,11 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, note, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from affine_bake.shader_nodes.errors import BakeInputError, UnsupportedOptionError  # noqa: E402
+from affine_bake.shader_nodes.errors import (  # noqa: E402
+    BakeInputError,
+    UnsupportedOptionError,
+    UnsupportedVersionError,
+)
 from affine_bake.tests.support import graphgen, oracle  # noqa: E402
 from affine_bake.tests.support import stability_util as su  # noqa: E402
 
@@ -91,7 +95,7 @@ def test_random_bpy_graphs(plane, data):
     note(graphgen.describe(log))
     try:
         s = su.sampler(plane)
-    except UnsupportedOptionError as exc:  # a documented refusal, before any sampling
+    except (UnsupportedOptionError, UnsupportedVersionError) as exc:  # a documented refusal
         note(f"refused: {exc}")
         assert mat.name in str(exc)
         return
@@ -122,7 +126,7 @@ def test_random_graphs_against_cycles(plane, data):
     note(graphgen.describe(log))
     try:
         s = su.sampler(plane)
-    except UnsupportedOptionError:
+    except (UnsupportedOptionError, UnsupportedVersionError):
         return
     check_sound(s, GRID[0], GRID[1], k=3)
     for m in ("aa", "ia"):
@@ -227,6 +231,37 @@ def test_principled_emission_cutoff_matches_cycles(plane, colour, strength, emit
     both_constant = not callable(strength) and colour is not _varying_colour
     kept = bpy.app.version >= (5, 2, 0) and both_constant
     assert bool(np.abs(cycles[covered]).max() > 0) == (emits or kept)
+    for m in su.METHODS:
+        bad, _ = su.cycles_violations(plane, m, regions=4, per_region=2)
+        assert bad == 0, m
+
+
+@pytest.mark.parametrize("strength", [-1.0, 1e-6, 0.0])
+def test_principled_gated_strength_with_linked_colour_matches_cycles(plane, strength):
+    """A linked Emission Color with a constant Emission Strength at most the cutoff: Blender
+    5.2+ emits the Color socket's own value x Strength (the link ignored), older ones 0
+    (found by test_random_graphs). Points match Cycles; bounds hold its samples."""
+    from affine_bake.tests.support import cycles_check
+
+    for _m in list(plane.data.materials):
+        plane.data.materials.clear()
+    mat = bpy.data.materials.new("PrincipledGated")
+    if mat.node_tree is None:  # Blender < 5.0 starts without nodes
+        mat.use_nodes = True
+    nt = mat.node_tree
+    nt.nodes.clear()
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    p = nt.nodes.new("ShaderNodeBsdfPrincipled")
+    p.inputs["Emission Color"].default_value = (0.2, 0.5, 0.7, 1.0)
+    nt.links.new(_varying_colour(nt), p.inputs["Emission Color"])
+    p.inputs["Emission Strength"].default_value = strength
+    nt.links.new(p.outputs[0], out.inputs["Surface"])
+    plane.data.materials.append(mat)
+    ours, cycles, covered = cycles_check.point_errors(plane, resolution=4)
+    assert np.abs(ours - cycles)[covered].max() < 1e-5
+    own = bpy.app.version >= (5, 2, 0)
+    expected = np.array([0.2, 0.5, 0.7]) * strength if own else np.zeros(3)
+    assert np.allclose(cycles[covered], expected, rtol=1e-6, atol=1e-12)
     for m in su.METHODS:
         bad, _ = su.cycles_violations(plane, m, regions=4, per_region=2)
         assert bad == 0, m
