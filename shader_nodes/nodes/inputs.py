@@ -77,12 +77,15 @@ def texture_coordinate(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]:
 
 @props("ShaderNodeUVMap")
 def uvmap_props(bl_node: Any) -> dict[str, Any]:
-    return {"uv_map": bl_node.uv_map}
+    return {"uv_map": bl_node.uv_map, "from_instancer": bool(bl_node.from_instancer)}
 
 
 @node("ShaderNodeUVMap")
 def uv_map(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]:
     """A named UV map as (u, v, 0); an empty name is the render UV map."""
+    if nd.props.get("from_instancer"):  # Cycles then reads the instancer's (0 without one)
+        return {"UV": Unsupported("UV Map with From Instancer on is not supported: turn "
+                                  "From Instancer off")}
     name = nd.props.get("uv_map") or ""
     key = f"uv:{name}" if name else "uv"
     if not ctx.has(key):

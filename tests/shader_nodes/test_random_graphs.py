@@ -324,3 +324,17 @@ def test_generator_covers_the_registry():
     # Vector Math Round arrived in Blender 5.1
     assert len(specs["ShaderNodeVectorMath"].enums["operation"]) == (
         30 if bpy.app.version >= (5, 1, 0) else 29)
+
+
+def test_uv_map_from_instancer_refused(plane):
+    """UV Map with From Instancer reads the instancer's UV (Cycles bakes 0 without one, in
+    5.0-5.2): refused naming the node, as Texture Coordinate's (found by the generator)."""
+    def build(nt):
+        n = nt.nodes.new("ShaderNodeUVMap")
+        n.from_instancer = True
+        return n.outputs[0]
+
+    plane.data.materials.clear()
+    su.emit_material(plane, build)
+    with pytest.raises(UnsupportedOptionError, match="'UV Map'.*From Instancer"):
+        su.sampler(plane)
