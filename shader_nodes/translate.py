@@ -24,6 +24,7 @@ import numpy as np
 from . import ir, mesh, registry
 from .errors import BakeInputError, TargetError, UnsupportedNodeError, UnsupportedVersionError
 from .nodes import load_all
+from .nodes.image import associate_float_pixels, float_alpha_straight
 from .values import CONVERT, TARGET, convert_constant
 
 TARGET_NODE = "affine_bake:Target"
@@ -117,12 +118,19 @@ def _target_socket(material: Any, target: str) -> Any:
 
 
 def version_gap(bl_idname: str, props: dict, version: tuple,
-                linked: frozenset = frozenset()) -> str | None:
+                linked: frozenset = frozenset(), values: dict | None = None) -> str | None:
     """Why a supported node does not match Cycles of Blender `version` (None if it does).
 
-    The node maths follow Cycles 5.x; where an older Cycles computes a node differently and
+    The node maths follow Cycles 5.x; where another Cycles computes a node differently and
     that difference is not modelled, the bake refuses (docs/versions.md lists them).
-    `linked`: identifiers of the node's linked inputs."""
+    `linked`: identifiers of the node's linked inputs; `values`: its unlinked inputs'
+    own values by identifier."""
+    values = values or {}
+    if (bl_idname == "ShaderNodeTexBrick" and tuple(version) >= BRICK_FLOAT_CELLS
+            and values.get("Row Height") == 0.0):
+        return (f"Blender {'.'.join(map(str, version[:2]))}'s Brick Texture with Row Height "
+                "0 computes NaN (0 x infinity) for its Fac and Color, which Affine Bake does "
+                "not carry through a material; set a Row Height other than 0")
     if (bl_idname == "ShaderNodeTexVoronoi" and tuple(version) < (5, 0, 0)
             and props.get("voronoi_dimensions", "3D") != "1D"):
         return (f"Blender {'.'.join(map(str, version[:2]))}'s Voronoi hashes 2D-4D cells with "
@@ -140,23 +148,52 @@ def version_gap(bl_idname: str, props: dict, version: tuple,
     return None
 
 
-def version_props(node: Any, version: tuple) -> dict[str, Any]:
-    """Settings that tell a node function which Blender's maths to follow."""
+def version_props(node: Any, version: tuple, props: dict | None = None) -> dict[str, Any]:
+    """Settings that tell a node function which Blender's maths to follow (`props`: the
+    node's extracted ones, which some replace)."""
+    if (node.bl_idname == "ShaderNodeTexImage" and tuple(version) >= FLOAT_IMAGE_ASSOCIATED
+            and props is not None and props.get("pixels") is not None
+            and float_alpha_straight(node.image)):
+        return {"pixels": associate_float_pixels(props["pixels"])}
     if (node.bl_idname == "ShaderNodeBlackbody"
             and BLACKBODY_KERNEL_MATRIX[0] <= tuple(version) < BLACKBODY_KERNEL_MATRIX[1]):
         temperature = next(s for s in node.inputs if s.identifier == "Temperature")
         return {"kernel_rec709_to_rgb": any(_live(lk) for lk in temperature.links)}
     if node.bl_idname == "ShaderNodeBsdfPrincipled" and tuple(version) >= PRINCIPLED_NO_CUTOFF:
-        return {"constant_emission_kept": True}
+        colour = next(s for s in node.inputs if s.identifier == "Emission Color")
+        return {"constant_emission_kept": True, "emission_color_own": _default_value(colour)}
     if node.bl_idname == "ShaderNodeNormalMap" and tuple(version) >= PACKED_NORMALS:
         return {"unit_normal": True}
+    if node.bl_idname == "ShaderNodeTexNoise" and tuple(version) >= NOISE_FUSED_OFFSETS:
+        return {"fused_offsets": True}
+    if node.bl_idname == "ShaderNodeTexBrick" and tuple(version) >= BRICK_FLOAT_CELLS:
+        return {"nan_brick_x": True}
     return {}
+
+
+# Blender from which Brick's row and brick numbers are floats: a zero Brick Width makes x
+# NaN (measured on 5.1.2 and 5.2.4: Fac is the row's mortar, 0 where 5.0.1 bakes 1) and a
+# zero Row Height makes Fac and Color NaN (baked 0)
+BRICK_FLOAT_CELLS = (5, 1, 0)
+
+
+# Blender from which Cycles multiplies a float image's colours by its alpha at load, as it
+# does byte images' (measured: 5.1.2's and 5.2.4's Closest lookup of a straight float image
+# is colour x alpha to 3e-8; 5.0.1 keeps the straight colour)
+FLOAT_IMAGE_ASSOCIATED = (5, 1, 0)
+
+# Blender from which Noise's seeded offsets 100 + 100 * hash (distortion, Color's extra
+# channels) are rounded once, as a fused multiply-add (measured: 5.1.2 and 5.2.4 match it
+# to 6e-5 where two roundings were off by up to 2e-3, and by 1.9 with Distortion 3)
+NOISE_FUSED_OFFSETS = (5, 1, 0)
 
 
 # Blender from which a Principled BSDF's emission is compiled when Emission Color and
 # Strength are both constant, whatever their values (measured: 5.2.4 emits 1e-9 x 1e6 and
 # (-1, -0.5, -1) x 2, yet still drops (-1, -1, -1) x a linked strength; 5.1.2 and older
-# skip each constant at most CLOSURE_WEIGHT_CUTOFF)
+# skip each constant at most CLOSURE_WEIGHT_CUTOFF); and a linked Color with a constant
+# Strength at most the cutoff emits the Color socket's own value x Strength (measured on
+# 5.2.4: (0.2, 0.5, 0.7) x -1 and x 1e-6; 5.1.2 emits 0)
 PRINCIPLED_NO_CUTOFF = (5, 2, 0)
 
 # Blenders whose Blackbody kernel applies rec709_to_rgb, [from, to) (measured: 5.1.2 and
@@ -304,11 +341,13 @@ class _Translator:
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}")
         elif gap := version_gap(node.bl_idname, props, bpy.app.version, frozenset(
-                s.identifier for s in node.inputs if any(_live(lk) for lk in s.links))):
+                s.identifier for s in node.inputs if any(_live(lk) for lk in s.links)),
+                {s.identifier: _default_value(s) for s in node.inputs
+                 if not any(_live(lk) for lk in s.links)}):
             where = f" inside group {scope.prefix[:-1]!r}" if scope.prefix else ""
             self.unsupported.append(f"node {node.name!r} (type {node.bl_idname}){where}: {gap}")
             self.version_gaps += 1
-        props.update(version_props(node, bpy.app.version))
+        props.update(version_props(node, bpy.app.version, props))
         irn = ir.Node(name, node.bl_idname, props=props, label=node.label,
                       output_types={s.identifier: s.type for s in node.outputs})
         self.graph.add(irn)  # before recursion: a cycle cannot loop forever

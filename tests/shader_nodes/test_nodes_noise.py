@@ -7,11 +7,12 @@ public Sampler.
 
 from __future__ import annotations
 
+import bpy
 import numpy as np
 import pytest
 
 from affine_bake.aa_core import arithmetic
-from affine_bake.shader_nodes import ir
+from affine_bake.shader_nodes import ir, translate
 from affine_bake.shader_nodes.nodes import noise as nz
 from affine_bake.tests.support import cycles_check, oracle
 
@@ -76,6 +77,13 @@ def _build(obj, settings: dict, values: dict, white: bool = False):
     return mat
 
 
+def _props(mat, settings: dict) -> dict:
+    """The node settings plus what the translator adds for the running Blender."""
+    tex = next(n for n in mat.node_tree.nodes
+               if n.bl_idname in ("ShaderNodeTexNoise", "ShaderNodeTexWhiteNoise"))
+    return {**settings, **translate.version_props(tex, bpy.app.version)}
+
+
 def _cycles_coords(obj, res: int) -> np.ndarray:
     """Cycles' own Object coordinates at its bake samples: (res*res, 3) float32."""
     mat, col = oracle.emission_material("Coords")
@@ -125,9 +133,9 @@ def _compare(scenes, settings, values, white=False, jumps=False):
     cycles_check.assert_points_match (`jumps`: the settings make the noise discontinuous)."""
     errs = []
     for obj, coords, covered in scenes.values():
-        _build(obj, settings, values, white)
+        props = _props(_build(obj, settings, values, white), settings)
         cycles = oracle.bake_emit(obj, resolution=RES).reshape(-1, 3).astype(np.float64)
-        ours = _ours(settings, values, coords, white)
+        ours = _ours(props, values, coords, white)
         image = (RES, RES, 3)
         cycles_check.assert_points_match(ours.reshape(image), cycles.reshape(image),
                                          covered.reshape(RES, RES), 1e-4, jumps or white)
@@ -146,6 +154,17 @@ JUMPY_TYPES = {"HYBRID_MULTIFRACTAL"}
 def test_noise_points_match_cycles(scenes, settings, values):
     err = _compare(scenes, settings, values, jumps=settings.get("noise_type") in JUMPY_TYPES)
     assert np.median(err) < 1e-5
+
+
+def test_noise_offsets_rounding_follows_blender(scenes):
+    """Blender 5.1+ rounds the seeded offsets 100 + 100 * hash once (a fused multiply-add);
+    the translator tells the node which rounding the running Blender uses."""
+    obj = scenes["plane"][0]
+    mat = _build(obj, {"noise_dimensions": "3D"}, {"Distortion": 3.0})
+    graph = translate.translate(mat)
+    props = next(n.props for n in graph.nodes.values() if n.type == "ShaderNodeTexNoise")
+    assert props.get("fused_offsets", False) == (bpy.app.version >= (5, 1, 0))
+    assert nz.random_offset(0, 3, fused=True)[2] != nz.random_offset(0, 3)[2]
 
 
 @pytest.mark.parametrize("scale", [3.0e5, 2.0e6])
@@ -207,10 +226,10 @@ def _region_bounds(method, settings, values, regions, white=False):
 def _violations(method, settings, values, regions=8, per_region=8, white=False):
     oracle.reset_scene()
     obj = oracle.add_plane()
-    _build(obj, settings, values, white)
+    props = _props(_build(obj, settings, values, white), settings)
     res = regions * per_region
     cycles = oracle.bake_emit(obj, resolution=res).astype(np.float64)
-    blo, bhi = _region_bounds(method, settings, values, regions, white)
+    blo, bhi = _region_bounds(method, props, values, regions, white)
     rl = np.repeat(np.repeat(blo, per_region, 0), per_region, 1)
     rh = np.repeat(np.repeat(bhi, per_region, 0), per_region, 1)
     bad = (cycles < rl) | (cycles > rh) | np.isnan(rl)

@@ -20,7 +20,11 @@ from hypothesis import HealthCheck, given, note, settings
 from hypothesis import strategies as st
 
 from affine_bake.blender.materials import new_node_material
-from affine_bake.shader_nodes.errors import BakeInputError, UnsupportedOptionError
+from affine_bake.shader_nodes.errors import (
+    BakeInputError,
+    UnsupportedOptionError,
+    UnsupportedVersionError,
+)
 from affine_bake.tests.support import graphgen, oracle
 from affine_bake.tests.support import stability_util as su
 
@@ -103,7 +107,7 @@ def test_random_bpy_graphs(plane):
         note(graphgen.describe(log))
         try:
             s = su.sampler(plane)
-        except UnsupportedOptionError as exc:  # a documented refusal, before any sampling
+        except (UnsupportedOptionError, UnsupportedVersionError) as exc:  # documented refusal
             note(f"refused: {exc}")
             assert mat.name in str(exc)
             return
@@ -151,7 +155,7 @@ def test_random_graphs_against_cycles(plane):
         note(graphgen.describe(log))
         try:
             s = su.sampler(plane)
-        except UnsupportedOptionError:
+        except (UnsupportedOptionError, UnsupportedVersionError):
             return
         check_sound(s, GRID[0], GRID[1], k=3)
         for m in ("aa", "ia"):
@@ -319,3 +323,44 @@ def test_generator_covers_the_registry():
     # Vector Math Round arrived in Blender 5.1
     assert len(specs["ShaderNodeVectorMath"].enums["operation"]) == (
         30 if bpy.app.version >= (5, 1, 0) else 29)
+
+
+@pytest.mark.cycles
+@pytest.mark.parametrize("strength", [-1.0, 1e-6, 0.0])
+def test_principled_gated_strength_with_linked_colour_matches_cycles(plane, strength):
+    """A linked Emission Color with a constant Emission Strength at most the cutoff: Blender
+    5.2+ emits the Color socket's own value x Strength (the link ignored), older ones 0
+    (found by test_random_graphs). Points match Cycles; bounds hold its samples."""
+    from affine_bake.tests.support import cycles_check
+
+    for _m in list(plane.data.materials):
+        plane.data.materials.clear()
+    mat, nt, out = new_node_material("PrincipledGated")
+    p = nt.nodes.new("ShaderNodeBsdfPrincipled")
+    p.inputs["Emission Color"].default_value = (0.2, 0.5, 0.7, 1.0)
+    nt.links.new(_varying_colour(nt), p.inputs["Emission Color"])
+    p.inputs["Emission Strength"].default_value = strength
+    nt.links.new(p.outputs[0], out.inputs["Surface"])
+    plane.data.materials.append(mat)
+    ours, cycles, covered = cycles_check.point_errors(plane, resolution=4)
+    assert np.abs(ours - cycles)[covered].max() < 1e-5
+    own = bpy.app.version >= (5, 2, 0)
+    expected = np.array([0.2, 0.5, 0.7]) * strength if own else np.zeros(3)
+    assert np.allclose(cycles[covered], expected, rtol=1e-6, atol=1e-12)
+    for m in su.METHODS:
+        bad, _ = su.cycles_violations(plane, m, regions=4, per_region=2)
+        assert bad == 0, m
+
+
+def test_uv_map_from_instancer_refused(plane):
+    """UV Map with From Instancer reads the instancer's UV (Cycles bakes 0 without one, in
+    5.0-5.2): refused naming the node, as Texture Coordinate's (found by the generator)."""
+    def build(nt):
+        n = nt.nodes.new("ShaderNodeUVMap")
+        n.from_instancer = True
+        return n.outputs[0]
+
+    plane.data.materials.clear()
+    su.emit_material(plane, build)
+    with pytest.raises(UnsupportedOptionError, match="'UV Map'.*From Instancer"):
+        su.sampler(plane)
