@@ -117,11 +117,12 @@ def corner_attributes(data: MeshData) -> dict[str, np.ndarray]:
     for name, rgba in data.colors.items():
         attrs[f"color:{name}"] = rgba[loops]
     # Object-space normal the tangent frames use: the corner normals on smooth triangles
-    # (unnormalised interpolation), the true normal taken to object space (M^T Ng) on flat
-    # ones (Cycles' normal map: object_inverse_normal_transform). "N_object" is Blender's
-    # (the bake's tangent conversion), "N_object_cycles" Cycles' copy (the Normal Map).
+    # (unnormalised interpolation), the true normal taken to object space on flat ones.
+    # "N_object" is Blender's (the bake's tangent conversion: M^T Ng), "N_object_cycles"
+    # Cycles' copy (the Normal Map: object_inverse_normal_transform normalises M^T Ng).
+    flat = {"N_object": ng @ m3, "N_object_cycles": _normalized(ng @ m3)}
     for key, n_obj in (("N_object", data.corner_normal[loops]), ("N_object_cycles", n_cycles)):
-        attrs[key] = np.where(data.smooth[:, None, None], n_obj, (ng @ m3)[:, None, :])
+        attrs[key] = np.where(data.smooth[:, None, None], n_obj, flat[key][:, None, :])
     for name, tan in data.tangents.items():
         attrs[f"tangent:{name}"] = tan[loops][..., :3]
         attrs[f"tangent_sign:{name}"] = tan[loops][..., 3:4]

@@ -90,12 +90,8 @@ def test_thin_wall_as_a_socket_target(scene):
     assert np.array_equal(ours[:, 0], cycles)
 
 
-# The tangent space on the sphere (and on a moved, rotated, scaled object) differs from
-# Cycles 5.1+ by up to 0.17 whatever the convention: a separate fix of the Normal Map's
-# tangent frame; the convention is compared where the frame matches.
-NORMAL_MAP_CASES = [("plane", "TANGENT")] + [(m, s) for m in MESHES
-                                            for s in ("OBJECT", "WORLD", "BLENDER_OBJECT",
-                                                      "BLENDER_WORLD")]
+NORMAL_MAP_CASES = [(m, s) for m in MESHES
+                    for s in ("TANGENT", "OBJECT", "WORLD", "BLENDER_OBJECT", "BLENDER_WORLD")]
 
 
 # Region-channels on the sphere without a finite bound (of 4 × 4 × 3; measured), by
@@ -128,6 +124,28 @@ def test_normal_map_convention(scene, make, space, convention, strength):
     unbounded = SPHERE_UNBOUNDED.get((strength, convention, space.startswith("BLENDER")),
                                      {"ia": 42})
     _check(obj, unbounded=unbounded if make == "sphere" else 0)
+
+
+@pytest.mark.parametrize("transform", [
+    {"location": (0.3, -0.2, 0.5)}, {"rotation_euler": (0.4, 0.3, 0.9)},
+    {"scale": (1.3, 0.8, 1.1)}, {"scale": (2.0, 2.0, 2.0)},
+    {"location": (0.3, -0.2, 0.5), "rotation_euler": (0.4, 0.3, 0.9), "scale": (1.3, 0.8, 1.1)}])
+def test_tangent_normal_map_on_a_transformed_flat_plane(scene, transform):
+    """A flat face's tangent frame takes Ng to object space normalised, as Cycles'
+    object_inverse_normal_transform does (a scaled plane was 0.26 off on Blender 5.0)."""
+    obj, nt, color = _object("plane")
+    for name, value in transform.items():
+        setattr(obj, name, value)
+    node = nt.nodes.new("ShaderNodeNormalMap")
+    node.space = "TANGENT"
+    tc = nt.nodes.new("ShaderNodeTexCoord")
+    mapping = nt.nodes.new("ShaderNodeMapping")
+    mapping.inputs["Scale"].default_value = (0.5, 0.4, 0.3)
+    mapping.inputs["Location"].default_value = (0.25, 0.3, 0.6)
+    nt.links.new(tc.outputs["UV"], mapping.inputs["Vector"])
+    nt.links.new(mapping.outputs["Vector"], node.inputs["Color"])
+    nt.links.new(node.outputs["Normal"], color)
+    _check(obj)
 
 
 def test_directx_flips_the_green_channel(scene):
