@@ -13,6 +13,7 @@ import numpy as np
 from ..aa_core import RANGE_METHODS
 from . import ir, mesh
 from .contract import Bounds, Capabilities
+from .errors import UnsupportedOptionError
 from .mean_bounds import (
     apply_multi_means,
     input_weights,
@@ -31,6 +32,18 @@ def _arithmetic(name: str) -> Any:
     from ..aa_core import arithmetic
 
     return arithmetic(name)
+
+
+BUMPED = frozenset({"N", "I"})  # what a bump displacement changes (I = N in a bake)
+DISPLACED = frozenset({"P", "object", "Ng", "N_object", "N_object_cycles"})  # and a true one
+
+
+def _recorded(name: str, provider: Any, read: set[str]) -> Any:
+    """`provider`, noting `name` in `read` when it is called."""
+    def call():
+        read.add(name)
+        return provider()
+    return call
 
 
 def _range_checked(program: Program) -> bool:
@@ -134,10 +147,31 @@ class Sampler:
         centre = self.domain.uv[:1].mean(axis=1)
         ar = _arithmetic("point")
         u, v = ar.inputs(centre, centre)
-        self.program.run(ar, self.domain.context(ar, np.zeros(1, dtype=np.int64), u, v))
+        ctx = self.domain.context(ar, np.zeros(1, dtype=np.int64), u, v)
+        read: set[str] = set()
+        ctx.providers = {name: _recorded(name, fn, read) for name, fn in ctx.providers.items()}
+        self.program.run(ar, ctx)
+        self._refuse_displaced(read)
         if _range_checked(self.program):  # a refusal that depends on a linked input's
             uv = self.domain.uv.reshape(-1, 2)  # range: one IA box over the whole domain
             self.bounds(uv.min(axis=0)[None], uv.max(axis=0)[None], "ia")
+
+    def _refuse_displaced(self, read: set[str]) -> None:
+        """A linked Material Output Displacement makes Cycles shade with a bumped normal
+        (method Bump), a displaced surface (Displacement Only) or both, neither modelled: a
+        target that reads what that changes is refused rather than baked as if undisplaced."""
+        sink = self.graph.nodes.get(self.graph.target.node) if self.graph.target else None
+        output = sink.props.get("displaced_by") if sink is not None else None
+        if not output:
+            return
+        changed = BUMPED if output.endswith("(BUMP)") else BUMPED | DISPLACED
+        if read & changed:
+            raise UnsupportedOptionError(
+                f"material {self.graph.material!r}: Material Output {output} has its "
+                f"Displacement linked, so Cycles shades target {self.target!r} on a bumped "
+                "or displaced surface, which Affine Bake does not model; unlink the "
+                "Displacement to bake this target (the Displacement socket itself, and "
+                "targets that read no normal or position, can be baked)")
 
     def points(self, uv: np.ndarray) -> np.ndarray:
         """The target at each UV point: (N, 2) -> (N, channels) float64, NaN off the mesh."""

@@ -75,6 +75,17 @@ def active_output(tree: Any, target: str = "CYCLES") -> Any:
     return best
 
 
+def _linked_displacement(material: Any, target_socket: Any) -> str:
+    """'Output name (Method)' when the Material Output Cycles renders has its Displacement
+    linked (Cycles then bumps the shading normal, displaces the surface, or both) and the
+    target is not that socket (Cycles evaluates it on the undisplaced surface), else ''."""
+    out = active_output(material.node_tree)
+    socket = out.inputs.get("Displacement") if out is not None else None
+    if socket is None or socket == target_socket or not any(_live(x) for x in socket.links):
+        return ""
+    return f"{out.name} ({getattr(material, 'displacement_method', 'BUMP')})"
+
+
 def translate(material: Any, target: str = "emit") -> ir.Graph:
     """The IR of `material` pruned to what `target` needs.
 
@@ -233,7 +244,11 @@ class _Translator:
         src = self.input_source(root, socket)
         in_type = socket.type
         out_type = "RGBA" if target == "emit" else in_type
-        sink = ir.Node(TARGET_NODE, TARGET, props={"target": target},
+        props = {"target": target}
+        displaced_by = _linked_displacement(self.material, socket)
+        if displaced_by:
+            props["displaced_by"] = displaced_by
+        sink = ir.Node(TARGET_NODE, TARGET, props=props,
                        input_types={"Value": in_type}, output_types={"Value": out_type})
         sink.inputs["Value"] = self._input_value(src, in_type, socket)
         self.graph.add(sink)

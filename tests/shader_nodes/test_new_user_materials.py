@@ -10,6 +10,8 @@ import bpy
 import numpy as np
 import pytest
 
+from affine_bake import api
+from affine_bake.shader_nodes.errors import UnsupportedOptionError
 from affine_bake.tests.support import cycles_check, oracle
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles,
@@ -240,12 +242,12 @@ def test_new_user_material_matches_cycles(scene, material, make):
     cycles_check.record_stats(stats)
 
 
-@pytest.mark.xfail(strict=True, reason="not modelled yet: the Material Output's Displacement "
-                   "under displacement method Bump (the default) bumps the shading normal")
 @pytest.mark.parametrize("make", MESHES)
-def test_emission_under_bump_displacement_matches_cycles(scene, make):
+def test_a_normal_read_under_bump_displacement_is_refused(scene, make):
     """Geometry Normal → Emission with a Noise height into the Material Output's
-    Displacement: Cycles shades with the bumped normal."""
+    Displacement: Cycles shades with the bumped normal (0.57 off the unbumped one,
+    measured), which is not modelled, so the bake refuses naming the output; a target that
+    reads no normal bakes; Displacement Only (a moved surface) refuses the normal too."""
     obj, nt, color = _object(make)
     geometry = nt.nodes.new("ShaderNodeNewGeometry")
     nt.links.new(geometry.outputs["Normal"], color)
@@ -256,8 +258,12 @@ def test_emission_under_bump_displacement_matches_cycles(scene, make):
     out = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
     nt.links.new(disp.outputs["Displacement"], out.inputs["Displacement"])
     assert obj.active_material.displacement_method == "BUMP"
-    ours, cycles, covered = cycles_check.point_errors(obj, RES)
-    assert np.abs(ours - cycles)[covered].max() < TOL
+    with pytest.raises(UnsupportedOptionError, match="Material Output.*Displacement linked"):
+        api.Sampler(obj)
+    api.Sampler(obj, target=f"{out.name}:Displacement")  # reads no shading normal
+    obj.active_material.displacement_method = "DISPLACEMENT"
+    with pytest.raises(UnsupportedOptionError, match=r"\(DISPLACEMENT\)"):
+        api.Sampler(obj)
 
 
 @pytest.mark.xfail(strict=True, reason="not modelled yet: Cycles computes MikkTSpace over "
