@@ -29,6 +29,7 @@ from . import _affine_ref as ref
 from . import approx as ap
 from . import interval as iv
 from ._fastround import down, up
+from .affine_common import AffineMethods
 from .composite import Composite, FormOperators, Truth, to_truth
 from .rounding import ROUND_REL
 from .unary import UnaryMethods
@@ -87,8 +88,10 @@ def _ap_clamp(a, b, lo, hi):
     return ap.cheb(lambda x: np.clip(x, lo, hi), a, b, cands)
 
 
-class AffineArithmetic(UnaryMethods, Composite):
+class AffineArithmetic(AffineMethods, UnaryMethods, Composite):
     """AA (``reduced=False``) or RAA (``reduced=True``) over batches."""
+
+    form = Affine
 
     def __init__(self, reduced: bool = False, symbol_cap: int = 48, **_ignored):
         self.reduced = reduced
@@ -100,13 +103,6 @@ class AffineArithmetic(UnaryMethods, Composite):
         self._ref._fresh = self._fresh  # one id counter for both
 
     # bookkeeping ------------------------------------------------------------
-    def is_form(self, x) -> bool:
-        return isinstance(x, Affine)
-
-    def _fresh(self, k: int = 1) -> np.ndarray:
-        ids = np.arange(self._next, self._next + k, dtype=np.int64)
-        self._next += k
-        return ids
 
     def _to_ref(self, x):
         if isinstance(x, Affine):
@@ -131,9 +127,6 @@ class AffineArithmetic(UnaryMethods, Composite):
         v = np.broadcast_to(_arr(v), (n,))
         z = np.zeros(n)
         return Affine(self, v, self._no_ids, np.zeros((0, n)), z, v, v, z)
-
-    def _lift(self, x, n: int) -> Affine:
-        return x if isinstance(x, Affine) else self._const_form(x, n)
 
     def _build(self, c, ids, coef, err, lo, hi, linear_round: bool, s=None) -> Affine:
         """A form from fresh parts (inside a raising errstate): rounding, condensing, rad."""
@@ -229,50 +222,15 @@ class AffineArithmetic(UnaryMethods, Composite):
         x._t = (lo, hi)
         return x._t
 
-    def _with_hull(self, x: Affine, lo, hi) -> Affine:
-        lo, hi = iv.iv_intersect(x.lo, x.hi, lo, hi)
-        return Affine(self, x.c, x.ids, x.coef, x.err, lo, hi, x.rad)
-
     # construction -----------------------------------------------------------
     def inputs(self, lo: np.ndarray, hi: np.ndarray) -> list[Affine]:
         return [self._from_ref(f) for f in self._ref.inputs(lo, hi)]
-
-    def const(self, value, n: int) -> Affine:
-        return self._const_form(np.broadcast_to(_arr(value), (n,)).copy(), n)
 
     def from_range(self, lo, hi) -> Affine:
         return self._from_ref(self._ref.from_range(lo, hi))
 
     def _unbounded(self, n: int) -> Affine:
         return self._from_ref(self._ref._unbounded(n))
-
-    def linear(self, c0, terms, radius=0.0) -> Affine:
-        terms = list(terms)
-        n = next((x.c.shape[0] for _, x in terms if isinstance(x, Affine)), np.size(c0))
-        out = self._lift(np.broadcast_to(_arr(c0), (n,)), n)
-        for k, x in terms:
-            out = out + self.mul(k, x)
-        r = np.broadcast_to(np.abs(_arr(radius)), (n,))
-        if not np.any(r):
-            return out
-        noise = self.from_range(-r, r)
-        return out + noise
-
-    def intersect(self, x, lo, hi) -> Affine:
-        n = x.c.shape[0] if isinstance(x, Affine) else np.size(x)
-        x = self._lift(x, n)
-        return self._with_hull(x, np.broadcast_to(_arr(lo), (n,)), np.broadcast_to(_arr(hi), (n,)))
-
-    def bounds(self, x) -> tuple[np.ndarray, np.ndarray]:
-        if not isinstance(x, Affine):
-            a = _arr(x)
-            return a, a
-        return self._tight(x)
-
-    def mid(self, x) -> np.ndarray:
-        lo, hi = self.bounds(x)
-        c = x.c if isinstance(x, Affine) else lo
-        return np.clip(c, lo, hi)
 
     # linear operations --------------------------------------------------------
     def _addsub(self, a, b, sub: bool):
@@ -308,11 +266,6 @@ class AffineArithmetic(UnaryMethods, Composite):
                 return self._addsub(a, b, False)
         except FloatingPointError:
             return self._slow("add", a, b)
-
-    def neg(self, a):
-        if not isinstance(a, Affine):
-            return -_arr(a)
-        return Affine(self, -a.c, a.ids, -a.coef, a.err, -a.hi, -a.lo, a.rad)
 
     def sub(self, a, b):
         if a is b and isinstance(a, Affine):
@@ -450,19 +403,6 @@ class AffineArithmetic(UnaryMethods, Composite):
             return self._add_term(c, self._no_ids, np.zeros((0, k)), err, delta, lo, hi)
         return self._add_term(c, x.ids, coef, err, delta, lo, hi)
 
-    def _lifted_unary(self, x, approx, ivf):
-        if not isinstance(x, Affine):
-            v = _arr(x)
-            return self._unary(self._const_form(v, v.size), approx, ivf)
-        return self._unary(x, approx, ivf)
-
-    def atan2(self, y, x):
-        """Interval enclosure as a fresh symbol (atan2 has no cheap rigorous linearisation)."""
-        n = next(v.c.shape[0] for v in (y, x) if isinstance(v, Affine))
-        y, x = self._lift(y, n), self._lift(x, n)
-        lo, hi = iv.iv_atan2(*self._tight(y), *self._tight(x))
-        return self.from_range(lo, hi)
-
     # hull-tightened composites (never wider than IA) ---------------------------
     def clamp(self, x, lo, hi):
         """Against plain bounds: one Chebyshev step of the piecewise-linear clamp
@@ -495,8 +435,6 @@ class AffineArithmetic(UnaryMethods, Composite):
         return self._with_hull(out, *iv.iv_max(*self.bounds(a), *self.bounds(b)))
 
     # comparisons and selection ----------------------------------------------
-    def _diff_bounds(self, a, b):
-        return self.bounds(self.sub(a, b))
 
     lt = iv.IntervalArithmetic.lt
     le = iv.IntervalArithmetic.le

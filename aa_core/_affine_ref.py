@@ -22,6 +22,7 @@ import numpy as np
 
 from . import approx as ap
 from . import interval as iv
+from .affine_common import AffineMethods
 from .composite import Composite, FormOperators, Truth, to_truth
 from .rounding import INF, ROUND_REL
 from .unary import UnaryMethods
@@ -53,8 +54,10 @@ def _arr(x) -> np.ndarray:
     return np.asarray(x, dtype=np.float64)
 
 
-class AffineArithmetic(UnaryMethods, Composite):
+class AffineArithmetic(AffineMethods, UnaryMethods, Composite):
     """AA (``reduced=False``) or RAA (``reduced=True``) over batches."""
+
+    form = Affine
 
     def __init__(self, reduced: bool = False, symbol_cap: int = 48, **_ignored):
         self.reduced = reduced
@@ -64,21 +67,11 @@ class AffineArithmetic(UnaryMethods, Composite):
         self._no_ids = np.zeros(0, dtype=np.int64)
 
     # bookkeeping ------------------------------------------------------------
-    def is_form(self, x) -> bool:
-        return isinstance(x, Affine)
-
-    def _fresh(self, k: int = 1) -> np.ndarray:
-        ids = np.arange(self._next, self._next + k, dtype=np.int64)
-        self._next += k
-        return ids
 
     def _const_form(self, v, n: int) -> Affine:
         v = np.broadcast_to(_arr(v), (n,))
         z = np.zeros(n)
         return Affine(self, v, self._no_ids, np.zeros((n, 0)), z, v, v, z)
-
-    def _lift(self, x, n: int) -> Affine:
-        return x if isinstance(x, Affine) else self._const_form(x, n)
 
     def _finish(self, c, ids, coef, err, lo, hi, linear_round: bool) -> Affine:
         """Build a form: repair non-finite rows, add linear rounding, condense."""
@@ -133,10 +126,6 @@ class AffineArithmetic(UnaryMethods, Composite):
         ahi = np.where(pos, np.nextafter(ahi, INF), ahi)
         return iv.iv_intersect(x.lo, x.hi, alo, ahi)
 
-    def _with_hull(self, x: Affine, lo, hi) -> Affine:
-        lo, hi = iv.iv_intersect(x.lo, x.hi, lo, hi)
-        return Affine(self, x.c, x.ids, x.coef, x.err, lo, hi, x.rad)
-
     # construction -----------------------------------------------------------
     def inputs(self, lo: np.ndarray, hi: np.ndarray) -> list[Affine]:
         lo, hi = _arr(lo), _arr(hi)
@@ -152,9 +141,6 @@ class AffineArithmetic(UnaryMethods, Composite):
             out.append(Affine(self, c[:, i].copy(), ids, coef, z, lo[:, i].copy(),
                               hi[:, i].copy(), r[:, i] * RAD_SLACK))
         return out
-
-    def const(self, value, n: int) -> Affine:
-        return self._const_form(np.broadcast_to(_arr(value), (n,)).copy(), n)
 
     def _noise(self, c, r, lo, hi) -> Affine:
         """c +- r as a fresh symbol (AA) or error radius (RAA), with hull [lo, hi]."""
@@ -175,34 +161,6 @@ class AffineArithmetic(UnaryMethods, Composite):
     def _unbounded(self, n: int) -> Affine:
         return self.from_range(np.full(n, -INF), np.full(n, INF))
 
-    def linear(self, c0, terms, radius=0.0) -> Affine:
-        terms = list(terms)
-        n = next((x.c.shape[0] for _, x in terms if isinstance(x, Affine)), np.size(c0))
-        out = self._lift(np.broadcast_to(_arr(c0), (n,)), n)
-        for k, x in terms:
-            out = out + self.mul(k, x)
-        r = np.broadcast_to(np.abs(_arr(radius)), (n,))
-        if not np.any(r):
-            return out
-        noise = self.from_range(-r, r)
-        return out + noise
-
-    def intersect(self, x, lo, hi) -> Affine:
-        n = x.c.shape[0] if isinstance(x, Affine) else np.size(x)
-        x = self._lift(x, n)
-        return self._with_hull(x, np.broadcast_to(_arr(lo), (n,)), np.broadcast_to(_arr(hi), (n,)))
-
-    def bounds(self, x) -> tuple[np.ndarray, np.ndarray]:
-        if not isinstance(x, Affine):
-            a = _arr(x)
-            return a, a
-        return self._tight(x)
-
-    def mid(self, x) -> np.ndarray:
-        lo, hi = self.bounds(x)
-        c = x.c if isinstance(x, Affine) else lo
-        return np.clip(c, lo, hi)
-
     # linear operations --------------------------------------------------------
     def add(self, a, b):
         if not isinstance(a, Affine):
@@ -216,11 +174,6 @@ class AffineArithmetic(UnaryMethods, Composite):
         ids, ca, cb = self._align(a, b)
         lo, hi = iv.iv_add(a.lo, a.hi, b.lo, b.hi)
         return self._finish(a.c + b.c, ids, ca + cb, a.err + b.err, lo, hi, True)
-
-    def neg(self, a):
-        if not isinstance(a, Affine):
-            return -_arr(a)
-        return Affine(self, -a.c, a.ids, -a.coef, a.err, -a.hi, -a.lo, a.rad)
 
     def sub(self, a, b):
         if a is b and isinstance(a, Affine):
@@ -313,19 +266,6 @@ class AffineArithmetic(UnaryMethods, Composite):
             return self._add_term(c, self._no_ids, coef, err, delta, lo, hi)
         return self._add_term(c, x.ids, coef, err, delta, lo, hi)
 
-    def _lifted_unary(self, x, approx, ivf):
-        if not isinstance(x, Affine):
-            v = _arr(x)
-            return self._unary(self._const_form(v, v.size), approx, ivf)
-        return self._unary(x, approx, ivf)
-
-    def atan2(self, y, x):
-        """Interval enclosure as a fresh symbol (atan2 has no cheap rigorous linearisation)."""
-        n = next(v.c.shape[0] for v in (y, x) if isinstance(v, Affine))
-        y, x = self._lift(y, n), self._lift(x, n)
-        lo, hi = iv.iv_atan2(*self._tight(y), *self._tight(x))
-        return self.from_range(lo, hi)
-
     # hull-tightened composites (never wider than IA) ---------------------------
     def min(self, a, b):
         out = Composite.min(self, a, b)
@@ -339,8 +279,6 @@ class AffineArithmetic(UnaryMethods, Composite):
         return self.bounds(x)
 
     # comparisons and selection ----------------------------------------------
-    def _diff_bounds(self, a, b):
-        return self.bounds(self.sub(a, b))
 
     lt = iv.IntervalArithmetic.lt
     le = iv.IntervalArithmetic.le
