@@ -10,6 +10,7 @@ high octaves land on the same lattice points as Cycles.
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 import numpy as np
@@ -304,10 +305,14 @@ def tex_white_noise(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]:
     lo32 = [np.asarray(a, dtype=F32) for a in los]
     exact = np.all(np.stack([np.asarray(a, dtype=F32) == np.asarray(b, dtype=F32)
                              for a, b in zip(los, his, strict=False)]), axis=0)
-    value, color = _white_point(dims, lo32)
+    # a range cannot tell +0 from -0, whose bits (and so hashes) differ: join every sign
+    outs = [_white_point(dims, [np.where(c == 0, F32(s), c) for c, s in zip(lo32, signs,
+                                                                            strict=True)])
+            for signs in itertools.product((0.0, -0.0), repeat=len(lo32))]
+    values = np.stack([np.stack([o[0], *o[1]]) for o in outs]).astype(np.float64)
+    vmin, vmax = values.min(axis=0), values.max(axis=0)
 
-    def bound(v):
-        v = np.asarray(v, dtype=np.float64)
-        return ar.from_range(np.where(exact, v, 0.0), np.where(exact, v, 1.0))
+    def bound(k):
+        return ar.from_range(np.where(exact, vmin[k], 0.0), np.where(exact, vmax[k], 1.0))
 
-    return {"Value": bound(value), "Color": tuple(bound(c) for c in color)}
+    return {"Value": bound(0), "Color": tuple(bound(k) for k in (1, 2, 3))}

@@ -4,6 +4,7 @@ emission colour) on a moved, rotated, scaled plane and UV sphere, and as a socke
 
 from __future__ import annotations
 
+import bpy
 import numpy as np
 import pytest
 
@@ -99,5 +100,8 @@ def test_material_output_displacement_as_target(scene, make):
     nt.links.new(node.outputs["Displacement"], out.inputs["Displacement"])
     sampler = api.Sampler(obj, target=f"{out.name}:Displacement")
     assert not sampler.is_colour
-    err = np.abs(sampler.points(uv) - cycles)[covered]
+    ours = sampler.points(uv)
+    if bpy.app.version >= (5, 3, 0):  # 5.3 samples edge texels at the nearest face point,
+        covered &= ~np.isnan(ours).any(axis=1)  # where our texel-centre point is off the face
+    err = np.abs(ours - cycles)[covered]
     assert err.max() < 1e-4, err.max()

@@ -111,7 +111,10 @@ def test_magic_matches_cycles(mesh, depth, scale, distortion):
     values = {"Scale": scale, "Distortion": distortion}
     # IA has no finite bound anywhere for depth 3 without distortion (measured: every
     # region-channel on the plane, 672 of 768 on the sphere)
-    ia_unbounded = {"plane": 768, "sphere": 672}[mesh] if (depth, distortion) == (3, 0.0) else 0
+    # distortion 0 divides by zero: IA is unbounded on every covered region; Blender 5.3
+    # bakes every texel a face overlaps, so the sphere's covered regions are all of them
+    sphere = 768 if bpy.app.version >= (5, 3, 0) else 672
+    ia_unbounded = {"plane": 768, "sphere": sphere}[mesh] if (depth, distortion) == (3, 0.0) else 0
     _assert_matches(_build(mesh, "ShaderNodeTexMagic", {"turbulence_depth": depth}, values,
                            "Color", None), unbounded={"ia": ia_unbounded})
 
