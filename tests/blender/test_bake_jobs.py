@@ -18,6 +18,8 @@ from affine_bake.tests.support import oracle
 from affine_bake.tests.support.failing import FAILURE_TEXT, FailingSampler
 from affine_bake.tests.support.scenes import texture_request
 
+pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
+
 
 def noise_plane(scale: float = 4.0, detail: float = 2.0):
     """A plane whose emission is Noise Texture colour over UV (costly to certify)."""
