@@ -12,7 +12,7 @@ import pytest
 
 from affine_bake import api
 from affine_bake.shader_nodes.errors import UnsupportedOptionError
-from affine_bake.tests.support import cycles_check, oracle
+from affine_bake.tests.support import cycles_check, oracle, scenes
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles,
               pytest.mark.skipif(not hasattr(bpy.types, "ShaderNodeRadialTiling"),
@@ -33,15 +33,7 @@ def _output(node, identifier: str):
     return next(s for s in node.outputs if s.identifier == identifier)
 
 
-def _object(make: str, transformed: bool = False):
-    obj = oracle.add_plane() if make == "plane" else oracle.add_uv_sphere()
-    if transformed:
-        obj.location = (0.3, -0.2, 0.5)
-        obj.rotation_euler = (0.3, 0.2, 0.5)
-        obj.scale = (1.5, 1.0, 0.7)
-    mat, color = oracle.emission_material()
-    obj.data.materials.append(mat)
-    return obj, mat.node_tree, color
+_object = scenes.emission_mesh
 
 
 def _node(nt, kind: str, **props):

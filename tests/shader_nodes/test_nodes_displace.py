@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from affine_bake import api
-from affine_bake.tests.support import cycles_check, oracle
+from affine_bake.tests.support import cycles_check, oracle, scenes
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
@@ -18,13 +18,7 @@ MESHES = ("plane", "sphere")
 
 
 def _object(make: str):
-    obj = oracle.add_plane() if make == "plane" else oracle.add_uv_sphere()
-    obj.location = (0.3, -0.2, 0.5)
-    obj.rotation_euler = (0.3, 0.2, 0.5)
-    obj.scale = (1.5, 1.0, 0.7)
-    mat, color = oracle.emission_material()
-    obj.data.materials.append(mat)
-    return obj, mat.node_tree, color
+    return scenes.emission_mesh(make, transformed=True)
 
 
 def _check(obj, unbounded: int | dict = 0) -> None:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from affine_bake.tests.support import cycles_check, oracle
+from affine_bake.tests.support import cycles_check, oracle, scenes
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
@@ -16,15 +16,7 @@ METHODS = ("ia", "aa", "raa")
 MESHES = ("plane", "sphere")
 
 
-def _object(make: str, transformed: bool = False):
-    obj = oracle.add_plane() if make == "plane" else oracle.add_uv_sphere()
-    if transformed:
-        obj.location = (0.3, -0.2, 0.5)
-        obj.rotation_euler = (0.3, 0.2, 0.5)
-        obj.scale = (1.5, 1.0, 0.7)
-    mat, color = oracle.emission_material()
-    obj.data.materials.append(mat)
-    return obj, mat.node_tree, color
+_object = scenes.emission_mesh
 
 
 def _check(obj, tol: float = 1e-4, unbounded: int | dict = 0) -> None:

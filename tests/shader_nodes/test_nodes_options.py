@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from affine_bake import api
-from affine_bake.tests.support import cycles_check, oracle
+from affine_bake.tests.support import cycles_check, oracle, scenes
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
 
@@ -17,11 +17,7 @@ RES = 32
 MESHES = ("plane", "sphere")
 
 
-def _object(make: str):
-    obj = oracle.add_plane() if make == "plane" else oracle.add_uv_sphere()
-    mat, color = oracle.emission_material()
-    obj.data.materials.append(mat)
-    return obj, mat.node_tree, color
+_object = scenes.emission_mesh
 
 
 def _check(obj, unbounded: int | dict = 0) -> None:

@@ -167,3 +167,16 @@ def tape_material(factor: str = "checker"):
         nt.links.new(mix.outputs["Result"], colour)
     obj.data.materials.append(mat)
     return api.Sampler(obj)
+
+
+def emission_mesh(make: str, transformed: bool = False):
+    """A plane or UV sphere ("plane" / "sphere") with an emission material, optionally
+    moved, rotated and non-uniformly scaled: (object, node tree, the emission colour socket)."""
+    obj = oracle.add_plane() if make == "plane" else oracle.add_uv_sphere()
+    if transformed:
+        obj.location = (0.3, -0.2, 0.5)
+        obj.rotation_euler = (0.3, 0.2, 0.5)
+        obj.scale = (1.5, 1.0, 0.7)
+    mat, color = oracle.emission_material()
+    obj.data.materials.append(mat)
+    return obj, mat.node_tree, color
