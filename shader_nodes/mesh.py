@@ -49,8 +49,12 @@ class MeshData:
     object_info: dict[str, Any] = field(default_factory=dict)
     name: str = ""
     orco: np.ndarray | None = None  # (V, 3) undeformed positions for generated coords
-    # {uv map: (L, 4)} MikkTSpace tangent (object space) and bitangent sign per corner
+    # {uv map: (L, 4)} MikkTSpace tangent (object space) and bitangent sign per corner, over
+    # the loop triangles as Cycles computes them
     tangents: dict[str, np.ndarray] = field(default_factory=dict)
+    # (L, 4) the bake UV map's tangents as Blender computes them (quads given to MikkTSpace
+    # whole), which its tangent-space normal bake converts with; None: as `tangents`
+    bake_tangents: np.ndarray | None = None
     # the bake's barycentric differentials in texels (bake.cc bake_differentials): 0.5
     # before Blender 5.2, 1.0 from 5.2 (translate.bake_differential)
     bake_differential: float = 0.5
@@ -126,6 +130,9 @@ def corner_attributes(data: MeshData) -> dict[str, np.ndarray]:
     for name, tan in data.tangents.items():
         attrs[f"tangent:{name}"] = tan[loops][..., :3]
         attrs[f"tangent_sign:{name}"] = tan[loops][..., 3:4]
+    if data.bake_tangents is not None:
+        attrs["tangent_bake"] = data.bake_tangents[loops][..., :3]
+        attrs["tangent_sign_bake"] = data.bake_tangents[loops][..., 3:4]
     return attrs
 
 
@@ -424,7 +431,7 @@ class MeshDomain:
             providers["color"] = providers[f"color:{self.data.default_color}"]
         for kind in ("tangent", "tangent_sign"):  # render map (Normal Map), bake map
             for alias, uv_name in (("", self.data.render_uv), ("_bake", self.data.bake_uv)):
-                if f"{kind}:{uv_name}" in providers:
+                if f"{kind}:{uv_name}" in providers and kind + alias not in providers:
                     providers[kind + alias] = providers[f"{kind}:{uv_name}"]
         info = dict(self.data.object_info)
         info.update(object_info or {})

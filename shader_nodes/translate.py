@@ -547,6 +547,7 @@ def _mesh_data(obj: Any, ob_eval: Any, me: Any, material: Any, uv_map: str | Non
         tri_loops=loops, smooth=smooth, loop_vert=loop_vert, co=co, corner_normal=corner_n,
         uvs=uvs, colors=colors, bake_uv=layer.name, render_uv=render,
         tangents=_tangents(me, {u.name for u in me.uv_layers}, nl),
+        bake_tangents=_mesh_tangents(me, {layer.name}, nl).get(layer.name),
         default_color=me.color_attributes.default_color_name or "",
         matrix_world=np.array(ob_eval.matrix_world, dtype=np.float64),
         texspace_location=np.array(me.texspace_location, dtype=np.float64),
@@ -557,9 +558,40 @@ def _mesh_data(obj: Any, ob_eval: Any, me: Any, material: Any, uv_map: str | Non
 
 
 def _tangents(me: Any, uv_names: set[str], nl: int) -> dict[str, np.ndarray]:
-    """MikkTSpace tangents per corner, {uv map: (L, 4) xyz + bitangent sign}, as Cycles'
-    Normal Map and Blender's tangent-space normal bake use them. Maps Blender cannot
-    compute tangents for (faces with more than 4 corners) are left out."""
+    """MikkTSpace tangents per corner as Cycles shades with them (Normal Map, Tangent),
+    {uv map: (L, 4) xyz + bitangent sign}. Cycles runs MikkTSpace over the loop triangles,
+    where Mesh.calc_tangents hands it quads, so they come from a triangle copy of the mesh
+    with the same corner normals."""
+    if not uv_names:
+        return {}
+    nt = len(me.loop_triangles)
+    tri = _foreach(me.loop_triangles, "loops", nt, 3, np.int64)
+    loop_vert = _foreach(me.loops, "vertex_index", nl, 1, np.int64)
+    corner_n = _foreach(me.corner_normals, "vector", nl, 3)
+    tmp = bpy.data.meshes.new("affine_bake_tangents")
+    try:
+        tmp.from_pydata(_foreach(me.vertices, "co", len(me.vertices), 3).tolist(), [],
+                        loop_vert[tri].tolist())
+        tmp.polygons.foreach_set("use_smooth",
+                                 _foreach(me.loop_triangles, "use_smooth", nt, 1, bool))
+        tmp.normals_split_custom_set(corner_n[tri].reshape(-1, 3).tolist())
+        for name in uv_names:
+            uv = _foreach(me.uv_layers[name].uv, "vector", nl, 2)[tri]
+            tmp.uv_layers.new(name=name).uv.foreach_set("vector", uv.astype(np.float32).ravel())
+        per_corner = _mesh_tangents(tmp, uv_names, 3 * nt)
+    finally:
+        bpy.data.meshes.remove(tmp)
+    out = {}
+    for name, tan in per_corner.items():
+        out[name] = np.zeros((nl, 4))
+        out[name][tri.ravel()] = tan
+    return out
+
+
+def _mesh_tangents(me: Any, uv_names: set[str], nl: int) -> dict[str, np.ndarray]:
+    """Mesh.calc_tangents per corner, {uv map: (L, 4)}: Blender's own tangents, which its
+    tangent-space normal bake converts with. Maps Blender cannot compute tangents for
+    (faces with more than 4 corners) are left out."""
     out = {}
     for name in sorted(uv_names):
         try:

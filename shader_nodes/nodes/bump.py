@@ -48,9 +48,7 @@ def _tangent_frame(ar: Any, ctx: Any, key: str, bake_sign: bool,
     if not ctx.has(key):
         raise UnsupportedOptionError(
             f"no tangents for the {key.partition(':')[2] or key[8:] or 'render'!r} UV map: "
-            "the mesh has "
-            "no such UV map, or faces of more than 4 corners (Blender computes tangents "
-            "only for triangles and quads); pick an existing UV map or triangulate")
+            "the mesh has no such UV map; pick one of its UV maps in the node")
     t = ctx.attr(key)
     sign = ctx.attr(key.replace("tangent", "tangent_sign", 1))[0]
     if bake_sign:

@@ -47,8 +47,8 @@ def vector_displacement(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]
     if space == "TANGENT":
         if not (ctx.has("tangent") and ctx.has("tangent_sign")):
             return {"Displacement": Unsupported(
-                "Vector Displacement in Tangent space needs the render UV map's tangents, "
-                "which Blender does not compute for faces of more than 4 corners")}
+                "Vector Displacement in Tangent space needs a UV map for its tangents; "
+                "add one (UV > Unwrap)")}
         normal = object_inverse_normal_transform(ar, ctx, ctx.attr("N"))
         tangent = ctx.attr("tangent")
         sign = ctx.attr("tangent_sign")[0]

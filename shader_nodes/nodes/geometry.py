@@ -131,12 +131,9 @@ def tangent(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]:
     if nd.props.get("direction_type", "RADIAL") == "UV_MAP":
         name = nd.props.get("uv_map") or ""
         key = f"tangent:{name}" if name else "tangent"
-        if not ctx.has(key):
-            if name and not ctx.has(f"uv:{name}") or not name and not ctx.has("uv"):
-                zero = ar.const(0.0, ctx.n)
-                return {"Tangent": (zero, zero, zero)}
-            return {"Tangent": Unsupported(f"Blender gives no tangents for UV map {name!r} "
-                                           "(faces with more than 4 corners?)")}
+        if not ctx.has(key):  # no such UV map
+            zero = ar.const(0.0, ctx.n)
+            return {"Tangent": (zero, zero, zero)}
         t = ctx.attr(key)
     else:
         t = _radial(ar, ctx.attr("generated"), nd.props.get("axis", "Z"), ctx.n)

@@ -10,7 +10,6 @@ import pytest
 from affine_bake import api
 from affine_bake.bake import read_exr
 from affine_bake.jobs import texture as jobs
-from affine_bake.shader_nodes.errors import UnsupportedOptionError
 from affine_bake.shader_nodes.nodes import bump
 from affine_bake.tests.support import oracle
 
@@ -245,13 +244,40 @@ def test_bump_bounds_contain_cycles(scene, kind, method):
         assert width < {"aa": 0.1, "raa": 0.2}[method], width  # bounded, not [0, 1]
 
 
-def test_ngon_mesh_refuses_a_tangent_space_map_clearly(scene):
+def _ngon():
     bpy.ops.mesh.primitive_circle_add(vertices=7, fill_type="NGON")
-    obj = bpy.context.active_object
-    _normal_map_material(obj, 1.0)
-    with pytest.raises(UnsupportedOptionError, match="tangents.*triangulate") as info:
-        api.Sampler(obj, target=TARGET)
-    assert "Normal Map" in str(info.value) or "TangentNormal" in str(info.value)
+    return bpy.context.active_object
+
+
+def _rotated_uv_sphere():
+    """A UV sphere whose UV layout is turned 90 degrees: not affine over its quads."""
+    obj = oracle.add_uv_sphere()
+    uv = obj.data.uv_layers[0].uv
+    flat = np.empty(len(uv) * 2, dtype=np.float32)
+    uv.foreach_get("vector", flat)
+    u, v = flat.reshape(-1, 2).T
+    uv.foreach_set("vector", np.stack([v, 1.0 - u], axis=1).ravel())
+    return obj
+
+
+def _moved_plane():
+    obj = oracle.add_plane()
+    obj.location, obj.rotation_euler, obj.scale = (0.3, -0.2, 0.5), (0.4, 0.2, 0.9), (1.5, 0.7, 1)
+    return obj
+
+
+@pytest.mark.parametrize("make", [_ngon, _rotated_uv_sphere, _moved_plane],
+                         ids=["ngon", "rotated_uv_sphere", "moved_plane"])
+def test_tangent_space_map_on_triangulated_faces_matches_cycles(scene, make):
+    """Cycles runs MikkTSpace over the loop triangles: n-gons, quads whose UVs are not affine
+    and transformed objects get the tangents Cycles shades with."""
+    obj = make()
+    mat = _normal_map_material(obj, 1.0)
+    cycles, cov = _cycles(obj, mat)
+    ours = api.Sampler(obj, target=TARGET).points(oracle.bake_sample_uvs(RES))
+    on_face = cov & ~np.isnan(ours).any(axis=1)  # 5.3 also bakes texels a face only overlaps
+    assert on_face.sum() > 0.5 * cov.sum() > 20
+    assert np.abs(ours[on_face] - cycles[on_face]).max() <= POINT_TOL
 
 
 # Tilts past Cycles' specular limit (about 45 deg): Cycles gives the Principled's specular

@@ -258,8 +258,6 @@ def test_a_normal_read_under_bump_displacement_is_refused(scene, make):
         api.Sampler(obj)
 
 
-@pytest.mark.xfail(strict=True, reason="not modelled yet: Cycles computes MikkTSpace over "
-                   "the triangulated mesh, Mesh.calc_tangents over its quads")
 def test_tangent_of_a_non_affine_uv_map_matches_cycles(scene):
     """Tangent along a second UV map that is not affine over the sphere's quads."""
     obj, nt, color = _object("sphere")
