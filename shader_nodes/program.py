@@ -8,6 +8,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from . import ir, registry
 from .errors import BakeInputError, UnsupportedOptionError
 from .values import CONVERT, TARGET, VECTOR_TYPES, Closure, Unsupported, constant, convert, resolve
@@ -23,12 +25,17 @@ class Context:
     unit), "uv" (the render UV map, (u, v, 0)), "uv:<name>", "color:<name>" (linear RGBA).
     `object_info` holds the baked object's "location", "color", "random", "matrix_world",
     "matrix_world_inv". A light field varies "I" by passing its own provider.
+
+    `non_finite` marks the rows where a node knows Cycles may compute NaN or inf
+    (`mark_non_finite`): a range cannot carry NaN through later nodes (0 * unbounded is 0
+    for real numbers, NaN in Cycles), so those rows' target is made unbounded.
     """
 
     n: int
     providers: Mapping[str, Callable[[], Any]] = field(default_factory=dict)
     object_info: Mapping[str, Any] = field(default_factory=dict)
     _cache: dict[str, Any] = field(default_factory=dict, repr=False)
+    non_finite: np.ndarray | None = None
 
     def attr(self, name: str) -> Any:
         """The attribute `name` for the batch; KeyError names the available ones."""
@@ -41,6 +48,23 @@ class Context:
 
     def has(self, name: str) -> bool:
         return name in self.providers
+
+    def mark_non_finite(self, rows: np.ndarray) -> None:
+        """Rows (bool, (n,)) where Cycles may compute a non-finite value at some node."""
+        rows = np.broadcast_to(np.asarray(rows, dtype=bool), (self.n,))
+        self.non_finite = rows.copy() if self.non_finite is None else self.non_finite | rows
+
+
+def unbounded_where_non_finite(ar: Any, ctx: Context, value: Any) -> Any:
+    """The target `value` (a form or a tuple of forms), unbounded on the rows some node
+    marked non-finite; unchanged for point arithmetic, which carries NaN itself."""
+    rows = ctx.non_finite
+    if rows is None or not rows.any() or ar.name == "point":
+        return value
+    anything = ar.from_range(np.where(rows, -np.inf, 0.0), np.where(rows, np.inf, 0.0))
+    if isinstance(value, tuple):
+        return tuple(c + anything for c in value)
+    return value + anything
 
 
 @dataclass
@@ -98,7 +122,8 @@ class Program:
                     values[(step.node.name, key)] = value
             for key in live.free[i]:
                 del values[key]
-        return resolve(values[(self.target.node, self.target.output)])
+        target = resolve(values[(self.target.node, self.target.output)])
+        return unbounded_where_non_finite(ar, ctx, target)
 
     def run_channels(self, ar: Any, ctx: Context) -> list[Any]:
         """The target as a list of `channels` forms."""

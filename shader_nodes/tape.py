@@ -9,7 +9,7 @@ from typing import Any
 
 from . import ir
 from .errors import UnsupportedOptionError
-from .program import Context, Liveness, Program, Step, fetch
+from .program import Context, Liveness, Program, Step, fetch, unbounded_where_non_finite
 from .values import Closure, Lazy, Unsupported, resolve
 
 # Tape simplification per region (as range-driven renderers of implicit surfaces do):
@@ -328,8 +328,8 @@ class Simplifier:
                 value = values.pop(key)
                 if key in traced:
                     values[key] = _summary(ar, value, inputs, n) if summarise else value
-        target = resolve(values[self.target_key])
-        return target, ((values, rule_inputs) if trace else None)
+        target = unbounded_where_non_finite(ar, ctx, resolve(values[self.target_key]))
+        return target, ((values, rule_inputs, ctx.non_finite) if trace else None)
 
     # ----------------------------------------------------------------- recording
     def record(self, ar: Any, trace, region: Any, n_regions: int, acc: dict | None,
@@ -338,7 +338,7 @@ class Simplifier:
         per-region joins of every recorded range; returns ``acc``. ``inputs``: the input
         forms (u, v) of the chunk, to tell constants from small varying values."""
         np = self._np
-        values, rule_inputs = trace
+        values, rule_inputs, non_finite = trace
         m = len(region)
         if acc is None:
             k, r = len(self.keys), len(self.rules)
@@ -348,7 +348,10 @@ class Simplifier:
                    "dep": np.zeros((n_regions, k), dtype=np.int8),
                    "pairs": np.zeros(n_regions, dtype=np.int32),
                    "rseen": np.zeros((n_regions, r), dtype=np.int32),
-                   "rlo": {}, "rhi": {}, "mag": {}}
+                   "rlo": {}, "rhi": {}, "mag": {},
+                   "non_finite": np.zeros(n_regions, dtype=bool)}
+        if non_finite is not None:  # a NaN may reach anything: nothing is decided there
+            acc["non_finite"][np.asarray(region)[non_finite]] = True
         uniq = region_runs(region)
         join_by_region(np.add, acc["pairs"], region, 1, uniq)
         for i, key in enumerate(self.keys):
@@ -426,6 +429,8 @@ class Simplifier:
                         kk[pick, j] = k
                         rr[pick, j] = k * acc["mag"][(j, other)][pick]
                 choice[:, j] = ch
+            fold[acc["non_finite"]] = False
+            choice[acc["non_finite"]] = -1
         # inherited pass-throughs
         for s in np.unique(parent.sig[parent.sig >= 0]):
             plan = self.plan(int(s))

@@ -256,7 +256,7 @@ def _range_phasor(ar, inp: dict, dims: int, coords, frequency, isotropy):
     return re + slack, im + slack
 
 
-def _range_outputs(ar, inp: dict, dims: int) -> dict[str, Any]:
+def _range_outputs(ar, inp: dict, dims: int, ctx) -> dict[str, Any]:
     n = len(np.atleast_1d(ar.bounds(inp["Vector"][0])[0]))
     inp = {k: (tuple(_lift(ar, c, n) for c in v) if isinstance(v, tuple) else _lift(ar, v, n))
            for k, v in inp.items()}
@@ -274,6 +274,7 @@ def _range_outputs(ar, inp: dict, dims: int) -> dict[str, Any]:
     if dims == 3:
         nan = _direction_may_be_nan(ar, inp["Orientation 3D"], isotropy, n)
         if nan.any():
+            ctx.mark_non_finite(nan)
             anything = ar.from_range(np.where(nan, -np.inf, 0.0), np.where(nan, np.inf, 0.0))
             outputs = {k: v + anything for k, v in outputs.items()}
     return outputs
@@ -301,4 +302,4 @@ def gabor_texture(ar, nd, inp: dict[str, Any], ctx) -> dict[str, Any]:
     if ar.name == "point":
         n = int(np.shape(np.asarray(inp["Vector"][0]))[0])
         return _point_outputs(inp, dims, n, getattr(ar, "dtype", np.float64))
-    return _range_outputs(ar, inp, dims)
+    return _range_outputs(ar, inp, dims, ctx)

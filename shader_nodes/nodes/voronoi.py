@@ -106,18 +106,19 @@ def _position4(n: int, pos):
     return list(pos) + [None] * (4 - n)
 
 
-def _non_finite_where(ar, mask: np.ndarray, x):
-    """x, but NaN (point) or unbounded (ranges) where mask: a value Cycles computes as
-    non-finite (its film writes 0 for it: values.cycles_finite)."""
+def _non_finite_where(ar, mask: np.ndarray, x, ctx):
+    """x, but NaN (point) or unbounded (ranges, the rows marked in ctx) where mask: a value
+    Cycles computes as non-finite (its film writes 0 for it: values.cycles_finite)."""
     if not mask.any():
         return x
     n = mask.shape[0]
     if ar.name == "point":
         return np.where(mask, np.nan, x)
+    ctx.mark_non_finite(mask)
     return ar.select(mask, ar.from_range(np.full(n, -np.inf), np.full(n, np.inf)), x)
 
 
-def fractal_fx(ar, coords, prm: Params, n_batch: int):
+def fractal_fx(ar, coords, prm: Params, n_batch: int, ctx):
     """fractal_voronoi_x_fx: weighted Distance and Color sums, Position lerped per octave."""
     dist, color, pos = ar.const(0.0, n_batch), [ar.const(0.0, n_batch)] * 3, [None] * 4
     total = np.zeros(n_batch)
@@ -134,7 +135,7 @@ def fractal_fx(ar, coords, prm: Params, n_batch: int):
             for k, p in enumerate(_position4(prm.n, out["position"])):
                 if p is not None:
                     prev = pos[k] if pos[k] is not None else ar.const(0.0, n_batch)
-                    pos[k] = _non_finite_where(ar, lost, prev + (p * inv - prev) * wf)
+                    pos[k] = _non_finite_where(ar, lost, prev + (p * inv - prev) * wf, ctx)
             total = total + wf
         factor = factor * prm.lacunarity
     if prm.normalize:
@@ -185,7 +186,7 @@ def voronoi_texture(ar, node, inp: dict[str, Any], ctx) -> dict[str, Any]:
     elif prm.feature == "N_SPHERE_RADIUS":
         out["Radius"] = _octave(ar, coords, prm, n_batch)["radius"]
     else:
-        dist, color, pos = fractal_fx(ar, coords, prm, n_batch)
+        dist, color, pos = fractal_fx(ar, coords, prm, n_batch, ctx)
         scale = inp["Scale"]
         pos = [zero if p is None else ar.safe_divide(p, scale) for p in pos]
         out.update(Distance=dist, Color=tuple(color), Position=tuple(pos[:3]), W=pos[3])

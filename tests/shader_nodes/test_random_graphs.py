@@ -120,10 +120,6 @@ def test_random_bpy_graphs(plane):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="open bug: a range that may be non-finite times an "
-                   "exact 0 is bounded as 0, where Cycles computes NaN (baked 0): drawn graph "
-                   "Gabor 3D with a zero Orientation -> Gradient -> Magic with Scale and "
-                   "Distortion from a Vector Math Value (0); docs/stability.md")
 def test_random_ir_graphs():
     from affine_bake import api
 
