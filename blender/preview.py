@@ -64,7 +64,8 @@ def _load_image(path: str) -> bpy.types.Image:
 
 
 def make_preview_material(original, images: dict, constants: dict, uv_map: str | None = None):
-    """A new material: Emission from the emit map, or a Principled BSDF fed by pbr maps."""
+    """A new material: Emission from the emit map, or a Principled BSDF fed by pbr maps,
+    displaced (as bump, what EEVEE shows) by a baked height or displacement map."""
     mat, nt, out = new_node_material((original.name if original else "Bake") + PREVIEW_SUFFIX)
     uv = nt.nodes.new("ShaderNodeUVMap")
     if uv_map:
@@ -86,7 +87,42 @@ def make_preview_material(original, images: dict, constants: dict, uv_map: str |
             nt.links.new(nmap.outputs["Normal"], socket)
         else:
             _feed(nt, uv, socket, images.get(name), constants.get(name))
+    _wire_displacement(nt, uv, out, original, images, constants)
     return mat
+
+
+def _wire_displacement(nt, uv, out, original, images: dict, constants: dict) -> None:
+    """A baked "Height" (the Displacement node's input) through a Displacement node with the
+    original's Midlevel and Scale, or a baked world-space "Displacement" vector through a
+    Vector Displacement node, into the Material Output's Displacement."""
+    if "Height" in images or "Height" in constants:
+        node = nt.nodes.new("ShaderNodeDisplacement")
+        source = _original_displacement_node(original)
+        for name in ("Midlevel", "Scale"):
+            if source is not None and not source.inputs[name].is_linked:
+                node.inputs[name].default_value = source.inputs[name].default_value
+        _feed(nt, uv, node.inputs["Height"], images.get("Height"), constants.get("Height"))
+    elif "Displacement" in images or "Displacement" in constants:
+        node = nt.nodes.new("ShaderNodeVectorDisplacement")
+        node.space = "WORLD"
+        node.inputs["Midlevel"].default_value = 0.0
+        _feed(nt, uv, node.inputs["Vector"], images.get("Displacement"),
+              constants.get("Displacement"))
+    else:
+        return
+    nt.links.new(node.outputs["Displacement"], out.inputs["Displacement"])
+
+
+def _original_displacement_node(original):
+    """The Displacement node feeding the original's Material Output, if any."""
+    from ..shader_nodes.translate import active_output
+
+    out = active_output(original.node_tree) if original is not None and original.node_tree else None
+    socket = out.inputs.get("Displacement") if out is not None else None
+    if socket is None or not socket.is_linked:
+        return None
+    node = socket.links[0].from_node
+    return node if node.bl_idname == "ShaderNodeDisplacement" else None
 
 
 def _feed(nt, uv_node, socket, image, constant) -> None:

@@ -248,6 +248,22 @@ def test_pbr_set_bakes_the_material_outputs_displacement(scene, tmp_path, node_t
     assert maps[stem]["target"] == expected
     assert maps[stem]["colorspace"] != "srgb"
     assert (tmp_path / maps[stem]["files"]["texture"]).is_file()
+    # the preview displaces (as bump) by the baked map, the original's Scale kept
+    disp.inputs["Midlevel"].default_value = 0.25
+    shown = preview.make_preview_material(mat, *outcome.preview_inputs())
+    shown_out = next(n for n in shown.node_tree.nodes
+                     if n.bl_idname == "ShaderNodeOutputMaterial")
+    node = shown_out.inputs["Displacement"].links[0].from_node
+    assert node.bl_idname == node_type
+    socket = node.inputs["Height" if stem == "height" else "Vector"]
+    tex = socket.links[0].from_node
+    assert tex.bl_idname == "ShaderNodeTexImage"
+    assert tex.image.filepath_from_user().endswith(maps[stem]["files"]["texture"])
+    if stem == "height":
+        assert node.inputs["Midlevel"].default_value == 0.25
+        assert node.inputs["Scale"].default_value == 1.0
+    else:
+        assert node.space == "WORLD" and node.inputs["Midlevel"].default_value == 0.0
 
 
 def test_memory_estimate_refuses_a_bake_too_large_for_this_machine(scene, tmp_path):
