@@ -152,4 +152,20 @@ def brick_texture(ar, node, inp: dict[str, Any], ctx) -> dict[str, Any]:
         ((1.0 - tint) * c1 + tint * c2) * (1.0 - f) + m * f
         for c1, c2, m in zip(inp["Color1"], inp["Color2"], inp["Mortar"], strict=True)
     )
+    if props.get("nan_brick_x", False):
+        return _nan_where_no_rows(ar, height, n, ctx, {"Fac": f, "Color": color})
     return {"Fac": f, "Color": color}
+
+
+def _nan_where_no_rows(ar, height, n: int, ctx, out: dict[str, Any]) -> dict[str, Any]:
+    """Blender 5.1+ keeps the row number a float: a zero Row Height makes Fac and Color
+    NaN (0 x inf). Points get NaN there; ranges mark the rows where it may be 0."""
+    lo, hi = (np.broadcast_to(b, (n,)) for b in ar.bounds(height))
+    zero = (lo <= 0.0) & (hi >= 0.0)
+    if not zero.any():
+        return out
+    if ar.name == "point":
+        return {"Fac": np.where(zero, np.nan, out["Fac"]),
+                "Color": tuple(np.where(zero, np.nan, c) for c in out["Color"])}
+    ctx.mark_non_finite(zero)
+    return out

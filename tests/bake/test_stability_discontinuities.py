@@ -231,6 +231,52 @@ def test_brick_zero_row_height_refused_from_blender_5_1():
         api.Sampler(obj)
 
 
+def _brick_linked_row_height(nt):
+    """Row Height = 0.25 where U > 0.5, else 0 (a linked Math node)."""
+    t = nt.nodes.new("ShaderNodeTexBrick")
+    uv = su.uv_vector(nt)
+    nt.links.new(uv, t.inputs["Vector"])
+    xyz = nt.nodes.new("ShaderNodeSeparateXYZ")
+    nt.links.new(uv, xyz.inputs["Vector"])
+    right = nt.nodes.new("ShaderNodeMath")
+    right.operation = "GREATER_THAN"
+    nt.links.new(xyz.outputs["X"], right.inputs[0])
+    right.inputs[1].default_value = 0.5
+    height = nt.nodes.new("ShaderNodeMath")
+    height.operation = "MULTIPLY"
+    nt.links.new(right.outputs["Value"], height.inputs[0])
+    height.inputs[1].default_value = 0.25
+    nt.links.new(height.outputs["Value"], t.inputs["Row Height"])
+    return t.outputs["Color"]
+
+
+@pytest.mark.cycles
+def test_brick_linked_row_height_reaching_zero_matches_cycles():
+    """A linked Row Height that is 0 on part of the surface: Blender 5.1+ computes NaN there
+    (baked 0), older ones mortar; points match Cycles, bounds hold Cycles' samples, and
+    from 5.1 the boxes where it may be 0 are unbounded while the others stay bounded."""
+    import bpy
+
+    from affine_bake.shader_nodes import translate
+    from affine_bake.tests.support import cycles_check
+
+    obj = su.fresh_plane()
+    su.emit_material(obj, _brick_linked_row_height)
+    ours, cycles, covered = cycles_check.point_errors(obj, resolution=8)
+    assert np.abs(ours - cycles)[covered].max() < 1e-4
+    regions = 4
+    for m in su.METHODS:
+        bad, _ = su.cycles_violations(obj, m, regions=regions, per_region=2,
+                                      unbounded=regions * regions * 3)
+        assert bad == 0, m
+    lo, hi = su.grid_boxes(regions)
+    bounds = su.sampler(obj).bounds(lo, hi, method="aa")
+    finite = np.isfinite(bounds.lo).all(axis=1) & np.isfinite(bounds.hi).all(axis=1)
+    right = lo[:, 0] > 0.5  # a box reaching U = 0.5 sees Row Height 0 (0.5 > 0.5 is false)
+    assert finite[right].all()
+    assert finite[~right].all() == (bpy.app.version < translate.BRICK_FLOAT_CELLS)
+
+
 def _brick_negative(nt):
     t = nt.nodes.new("ShaderNodeTexBrick")
     t.offset_frequency, t.squash_frequency, t.offset, t.squash = 1, 2, 0.0, 0.5
