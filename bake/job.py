@@ -74,6 +74,7 @@ class BakeSettings:
     chunk: int = 16384
     max_regions: int = 4_000_000
     simplify: bool = True  # tape simplification: children evaluate the pruned program
+    linear: bool = True  # a box certifies the texels it covers from its linear part
     jobs: int | None = 1  # worker processes refining tiles (None or 0: one per core)
 
     def check(self) -> None:
@@ -189,7 +190,7 @@ class BakeJob(SlicedJob):
         kw = dict(tolerance=s.tolerance, method=s.method, max_level=max_level,
                   start_level=s.start_level, texel_scale=scale, chunk=s.chunk,
                   max_regions=s.max_regions, detect_edges=not auto, edge_level=edge_level,
-                  simplify=s.simplify,
+                  simplify=s.simplify, linear=s.linear and not auto,
                   texel_level=None if auto else _texel_level(_size(s.resolution)))
         share = REFINE_SHARE * (0.8 if auto else 1.0)
         leaves, stats = yield from self._refinement(kw, None, 0.0, share, "refining")
@@ -219,7 +220,7 @@ class BakeJob(SlicedJob):
         kw = dict(tolerance=s.tolerance, method=s.method, max_level=level,
                   start_level=s.start_level, texel_scale=(float(self._auto_n),) * 2,
                   chunk=s.chunk, max_regions=room, detect_edges=True, simplify=s.simplify,
-                  texel_level=_texel_level((self._auto_n,) * 2))
+                  linear=s.linear, texel_level=_texel_level((self._auto_n,) * 2))
         roots = (leaves.box_lo[edge], leaves.box_hi[edge], leaves.level[edge])
         edges, stats = yield from self._refinement(kw, roots, start, REFINE_SHARE,
                                                    "refining island edges")

@@ -7,7 +7,10 @@ operator can interleave timer events). A region is
 * dropped when its bound is NaN (no face in the box);
 * a leaf when its bound half-width is within the tolerance in every channel and
   it is not on an island edge, or when it cannot be split any more (maximum
-  level on both axes, or the evaluation budget is spent);
+  level on both axes, or the evaluation budget is spent); or, when the texel size is
+  known, when the rest beside its exact linear part is within the tolerance (flag
+  LINEAR: every texel it covers gets its mean from that linear part, so a box spanning
+  many texels of a smooth shader need not be split down to each texel);
 * split in two otherwise, along the axis that contributes most to its bound.
 
 Boxes are dyadic: the roots are cells of a 2^start_level grid over [0, 1]^2 that
@@ -42,6 +45,7 @@ LIMIT = 4  # kept because both axes reached the maximum level
 BUDGET = 8  # kept because the evaluation budget was spent
 FORCED = 16  # an ancestor was within tolerance and split only for the edge test
 MEAN = 32  # nested in one texel: lo/hi bound the box's mean only (Bounds.mean_lo/hi)
+LINEAR = 64  # the mean over any sub-box S is in [lo, hi] + grad . (centre(S) - centre)
 
 EDGE_INSET = 1e-6  # corner probes sit this fraction of the box edge inside the box
 
@@ -54,7 +58,9 @@ class Leaves:
     channel bounds over the box, ``level`` (L, 2) int edge exponents (edge =
     2^-level), ``flags`` (L,) uint8 of CONVERGED | EDGE | LIMIT | BUDGET | FORCED,
     ``cover`` (L,) the estimated share of the box on faces (1 inside islands,
-    the share of the corner probes on a face for edge leaves).
+    the share of the corner probes on a face for edge leaves), ``grad`` (L, C, 2) the
+    linear part per UV unit of LINEAR leaves (0 for the others): there the mean over any
+    sub-box S lies in [lo, hi] + grad . (centre(S) - centre(box)).
     """
 
     box_lo: np.ndarray
@@ -64,6 +70,11 @@ class Leaves:
     level: np.ndarray
     flags: np.ndarray
     cover: np.ndarray
+    grad: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.grad is None:
+            self.grad = np.zeros(self.lo.shape + (2,))
 
     def __len__(self) -> int:
         return len(self.flags)
@@ -82,7 +93,7 @@ class Leaves:
         return np.prod(self.box_hi - self.box_lo, axis=1)
 
 
-_LEAF_FIELDS = ("box_lo", "box_hi", "lo", "hi", "level", "flags", "cover")
+_LEAF_FIELDS = ("box_lo", "box_hi", "lo", "hi", "level", "flags", "cover", "grad")
 
 
 @dataclass
@@ -140,18 +151,25 @@ def _as_2d(x: np.ndarray, n: int) -> np.ndarray:
 
 
 def evaluate_bounds(sampler: UVSampler, lo: np.ndarray, hi: np.ndarray, method: str,
-                    weights: bool, tape=None, want_tape: bool = False, mean: bool = False):
-    """(blo, bhi, w, tape, mean) for the boxes; w is None unless ``weights`` (and None for
-    "ia"); tape is the boxes' own tape (for their children) when ``want_tape``, else None;
-    mean is (mean_lo, mean_hi) when ``mean``, else None. ``tape``: the parents' tape rows.
+                    weights: bool, tape=None, want_tape: bool = False, mean: bool = False,
+                    linear: bool = False):
+    """(blo, bhi, w, tape, mean, lin) for the boxes; w is None unless ``weights`` (and None
+    for "ia"); tape is the boxes' own tape (for their children) when ``want_tape``, else
+    None; mean is (mean_lo, mean_hi) when ``mean``, lin (linear_lo, linear_hi, gradient)
+    when ``linear`` (and the method has them), else None. ``tape``: the parents' tape rows.
     Ask only for what the sampler's capabilities declare."""
     n = len(lo)
+    extra = {"with_linear": True} if linear else {}
     b = sampler.bounds(lo, hi, method, with_axis_weights=weights, with_mean=mean,
-                       with_tape=want_tape, parent_tape=tape)
+                       with_tape=want_tape, parent_tape=tape, **extra)
     w = None if b.axis_weights is None else np.asarray(b.axis_weights,
                                                        dtype=np.float64).reshape(n, 2)
     means = (_as_2d(b.mean_lo, n), _as_2d(b.mean_hi, n)) if mean else None
-    return _as_2d(b.lo, n), _as_2d(b.hi, n), w, b.tape if want_tape else None, means
+    lin = None
+    if linear and b.gradient is not None:
+        lin = (_as_2d(b.linear_lo, n), _as_2d(b.linear_hi, n),
+               np.asarray(b.gradient, dtype=np.float64).reshape(n, -1, 2))
+    return _as_2d(b.lo, n), _as_2d(b.hi, n), w, b.tape if want_tape else None, means, lin
 
 
 def corner_cover(sampler, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -242,10 +260,12 @@ class _Chunk:
     bhi: np.ndarray
     flags: np.ndarray
     cover: np.ndarray
+    grad: np.ndarray
 
     def take(self, mask) -> tuple:
+        """The rows as a leaf tuple (Leaves field order)."""
         return (self.lo[mask], self.hi[mask], self.blo[mask], self.bhi[mask],
-                self.level[mask], self.flags[mask], self.cover[mask])
+                self.level[mask], self.flags[mask], self.cover[mask], self.grad[mask])
 
 
 @dataclass
@@ -262,6 +282,8 @@ class Refiner:
     split region (steers the split only). ``texel_level`` (2,): the per-axis level
     from which a box lies inside one texel (power-of-two sizes); such boxes converge
     when the bound on their mean is within tolerance (when the sampler gives it).
+    ``linear``: boxes also converge when the rest beside their linear part is within
+    tolerance (LINEAR leaves; only when texels, not points, are what is certified).
     ``uses_axis_weights``, ``uses_tapes``, ``uses_means``: which of the sampler's
     capabilities this refinement uses. ``leaf_order()`` gives each leaf's place in the
     order this refiner emits them, the same whatever subset of the roots it refines (with
@@ -283,6 +305,7 @@ class Refiner:
     probe_axes: bool = True  # estimate axis weights from points when the sampler has none
     simplify: bool = True  # pass each region's tape to its children (when supported)
     texel_level: tuple[int, int] | None = None
+    linear: bool = False
     root_ids: np.ndarray | None = None  # (R,) the roots' indices in the order key (arange)
     stats: RefineStats = field(default_factory=RefineStats)
 
@@ -291,6 +314,7 @@ class Refiner:
         self.uses_axis_weights = caps.axis_weights
         self.uses_tapes = self.simplify and caps.tape
         self.uses_means = self.texel_level is not None and caps.mean
+        self.uses_linear = self.linear and caps.linear and self.method != "ia"
         self._split_tapes: list = []
         self._leaves: list[tuple] = []
         self._orders: list[np.ndarray] = []
@@ -346,9 +370,9 @@ class Refiner:
             return
         nested = (np.all(level >= np.asarray(self.texel_level), axis=1) if self.uses_means
                   else np.zeros(len(lo), dtype=bool))
-        blo, bhi, w, tape, means = evaluate_bounds(self.sampler, lo, hi, self.method,
-                                                   self.uses_axis_weights, tape,
-                                                   self.uses_tapes, nested.any())
+        blo, bhi, w, tape, means, lin = evaluate_bounds(
+            self.sampler, lo, hi, self.method, self.uses_axis_weights, tape, self.uses_tapes,
+            nested.any(), self.uses_linear)
         self.stats.area_samples += len(lo)
         area = np.prod(hi - lo, axis=1)
         empty = np.isnan(blo).any(axis=1) | np.isnan(bhi).any(axis=1)
@@ -363,6 +387,16 @@ class Refiner:
                                                                          strict=True))
             half = np.where(by_mean[:, None], mhalf, half)
             ok |= by_mean
+        grad = np.zeros(blo.shape + (2,))
+        by_linear = np.zeros(len(lo), dtype=bool)
+        if lin is not None:  # the rest beside the linear part certifies every texel's mean
+            llo, lhi, lgrad = lin
+            lhalf = 0.5 * (lhi - llo)
+            by_linear = ~empty & ~ok & (lhalf <= self.tolerance).all(axis=1)
+            blo, bhi = (np.where(by_linear[:, None], a, b) for a, b in ((llo, blo), (lhi, bhi)))
+            grad[by_linear] = lgrad[by_linear]
+            half = np.where(by_linear[:, None], lhalf, half)
+            ok |= by_linear
         can_tol = (level < self.max_level).any(axis=1)
         cover = self._cover(lo, hi, ok | (~empty & ~can_tol))
         edge = cover < 1.0
@@ -370,8 +404,8 @@ class Refiner:
         done_ok = ok & (~edge | ~can_edge)
         leaf = ~empty & (done_ok | (~ok & ~can_tol))
         flags = (ok * CONVERGED | edge * EDGE | (~ok & ~can_tol) * LIMIT
-                 | forced * FORCED | by_mean * MEAN).astype(np.uint8)
-        chunk = _Chunk(lo, hi, level, blo, bhi, flags, cover)
+                 | forced * FORCED | by_mean * MEAN | by_linear * LINEAR).astype(np.uint8)
+        chunk = _Chunk(lo, hi, level, blo, bhi, flags, cover, grad)
         self._keep_leaves(chunk.take(leaf), self._order(root[leaf], path[leaf], self.stats.levels))
         split = ~empty & ~leaf
         if split.any():
@@ -391,7 +425,9 @@ class Refiner:
 
     def _axes(self, lo, hi, level, half, w, split, ok) -> np.ndarray:
         edge_texels = (hi - lo) * np.asarray(self.texel_scale, dtype=np.float64)
-        if w is not None:
+        if self.uses_linear:  # split to shrink the rest, not the (exact) linear part
+            w = None
+        elif w is not None:
             w = w[split]
         elif self.probe_axes:
             w = point_axis_weights(self.sampler, lo, hi)
@@ -428,7 +464,7 @@ class Refiner:
         if not self._split:
             self._batch = None
             return
-        lo, hi, blo, bhi, level, flags, cover, axis, worst, root, path = (
+        lo, hi, blo, bhi, level, flags, cover, grad, axis, worst, root, path = (
             np.concatenate(p) for p in zip(*self._split, strict=True))
         self._split = []
         tapes, self._split_tapes = self._split_tapes, []
@@ -437,7 +473,7 @@ class Refiner:
         go[np.argsort(-worst, kind="stable")[:room]] = True
         if (~go).any():  # budget spent: the parents become leaves
             self._keep_leaves((lo[~go], hi[~go], blo[~go], bhi[~go], level[~go],
-                               flags[~go] | BUDGET, cover[~go]),
+                               flags[~go] | BUDGET, cover[~go], grad[~go]),
                               self._order(root[~go], path[~go], self.stats.levels - 1, 1))
         if not go.any():
             self._batch = None
@@ -461,7 +497,8 @@ class Refiner:
             z2 = np.zeros((0, 2))
             c = int(self.sampler.channels)
             return Leaves(z2, z2, np.zeros((0, c)), np.zeros((0, c)),
-                          np.zeros((0, 2), np.int16), np.zeros(0, np.uint8), np.zeros(0))
+                          np.zeros((0, 2), np.int16), np.zeros(0, np.uint8), np.zeros(0),
+                          np.zeros((0, c, 2)))
         parts = [np.concatenate(p) for p in zip(*self._leaves, strict=True)]
         self._leaves = [tuple(parts)]
         return Leaves(*parts)

@@ -61,9 +61,10 @@ def _axis_spans(a: np.ndarray, b: np.ndarray, n: int):
 
 
 def _overlaps(leaves: Leaves, width: int, height: int, chunk: int = PAIR_CHUNK):
-    """Chunks of (leaf, texel, area): each leaf's overlap area (in texels, times its
-    cover) with each texel it meets. Leaves go in order of their first row, so a chunk's
-    texels span few rows; a leaf larger than a chunk is split across chunks."""
+    """Chunks of (leaf, texel, area, offset): each leaf's overlap area (in texels, times
+    its cover) with each texel it meets, and the overlap's centre minus the leaf's (P, 2)
+    in UV units. Leaves go in order of their first row, so a chunk's texels span few rows;
+    a leaf larger than a chunk is split across chunks."""
     ax, bx, x0, x1 = _axis_spans(leaves.box_lo[:, 0] * width, leaves.box_hi[:, 0] * width,
                                  width)
     ay, by, y0, y1 = _axis_spans(leaves.box_lo[:, 1] * height,
@@ -85,7 +86,12 @@ def _overlaps(leaves: Leaves, width: int, height: int, chunk: int = PAIR_CHUNK):
         oy = np.minimum(by[leaf], j + 1) - np.maximum(ay[leaf], j)
         area = ox * oy * leaves.cover[leaf]
         keep = area > 0.0  # no 0 * inf
-        yield leaf[keep], (j * width + i)[keep], area[keep]
+        offset = np.stack([
+            (0.5 * (np.maximum(ax[leaf], i) + np.minimum(bx[leaf], i + 1))
+             - 0.5 * (ax[leaf] + bx[leaf])) / width,
+            (0.5 * (np.maximum(ay[leaf], j) + np.minimum(by[leaf], j + 1))
+             - 0.5 * (ay[leaf] + by[leaf])) / height], axis=1)
+        yield leaf[keep], (j * width + i)[keep], area[keep], offset[keep]
 
 
 def _finite_abs(x: np.ndarray) -> np.ndarray:
@@ -103,28 +109,41 @@ def _leaf_mid(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 
 def _sums(leaves: Leaves, width: int, height: int, with_mid: bool) -> dict:
     """Per-texel sums over the overlapping leaves only: area, count, sum of leaf |bound|,
-    and per channel the area-weighted lo, hi, |bound| (and midpoint when ``with_mid``)."""
+    and per channel the area-weighted lo, hi, |bound| (and midpoint when ``with_mid``).
+    A LINEAR leaf adds its linear part at each overlap's centre (``Leaves.grad``), and
+    that part's magnitude and coordinate rounding to |bound|."""
     size, c = width * height, leaves.lo.shape[1]
     lo, hi = leaves.lo, leaves.hi
     mag = np.maximum(_finite_abs(lo), _finite_abs(hi))
     per_leaf = {"lo": lo, "hi": hi, "mag": mag}
     if with_mid:
         per_leaf["mid"] = _leaf_mid(lo, hi)
+    sloped = bool(np.any(leaves.grad))
     out = {k: np.zeros((size, c)) for k in per_leaf}
     out.update(area=np.zeros(size), count=np.zeros(size), mag_any=np.zeros(size))
-    mag_any = mag.max(axis=1) if c else np.zeros(len(lo))
     passes = 0
     with np.errstate(invalid="ignore", over="ignore"):
-        for leaf, texel, area in _overlaps(leaves, width, height):
+        for leaf, texel, area, offset in _overlaps(leaves, width, height):
             passes += 1
             t0, t1 = (int(texel.min()), int(texel.max()) + 1) if len(texel) else (0, 0)
             t, sl = texel - t0, slice(t0, t1)
             out["area"][sl] += np.bincount(t, area, t1 - t0)
             out["count"][sl] += np.bincount(t, None, t1 - t0)
-            out["mag_any"][sl] += np.bincount(t, mag_any[leaf], t1 - t0)
-            for key, values in per_leaf.items():
+            values = {key: v[leaf] for key, v in per_leaf.items()}
+            if sloped:
+                g = leaves.grad[leaf]  # (P, C, 2) per UV unit
+                off = g[..., 0] * offset[:, None, 0] + g[..., 1] * offset[:, None, 1]
+                for key in ("lo", "hi", "mid"):
+                    if key in values:
+                        values[key] = values[key] + off
+                # |off| and the coordinates' rounding (offsets within 1 UV unit)
+                values["mag"] = values["mag"] + np.abs(off) + (
+                    np.abs(g[..., 0]) * (np.abs(offset[:, None, 0]) + 1.0)
+                    + np.abs(g[..., 1]) * (np.abs(offset[:, None, 1]) + 1.0))
+            out["mag_any"][sl] += np.bincount(t, values["mag"].max(axis=1), t1 - t0)
+            for key, vals in values.items():
                 for ch in range(c):  # a loop over channels
-                    out[key][sl, ch] += np.bincount(t, area * values[leaf, ch], t1 - t0)
+                    out[key][sl, ch] += np.bincount(t, area * vals[:, ch], t1 - t0)
     out["count"] += passes  # one more rounding per pass
     return out
 
@@ -155,7 +174,7 @@ def rasterize(leaves: Leaves, width: int, height: int) -> Texels:
     channels = leaves.lo.shape[1]
     bounded = np.isfinite(leaves.lo).all() and np.isfinite(leaves.hi).all()
     small = bounded and float(np.abs(np.concatenate([leaves.lo, leaves.hi])).max(initial=0)
-                              ) <= FLT_MAX
+                              + np.abs(leaves.grad).sum(axis=-1).max(initial=0)) <= FLT_MAX
     s = _sums(leaves, width, height, with_mid=not small)
     lo, hi, safe = _texel_bounds(s, width, height)
     with np.errstate(invalid="ignore", over="ignore"):

@@ -19,12 +19,15 @@ class Capabilities:
 
     axis_weights: per-box weights of the u and v axes (which split halves the bound most);
     mean: bounds on each box's mean (a box inside one texel needs only those);
-    tape: a per-box tape to hand to sub-boxes (tape simplification).
+    tape: a per-box tape to hand to sub-boxes (tape simplification);
+    linear: each box's exact linear part and the bound of the rest (a box that spans
+    texels certifies each one's mean from it).
     """
 
     axis_weights: bool = False
     mean: bool = False
     tape: bool = False
+    linear: bool = False
 
 
 @dataclass(frozen=True)
@@ -34,7 +37,11 @@ class Bounds:
 
     axis_weights: (N, D) >= 0 the part of the summed channel half-widths that is linear in
     each input axis (None for "ia", which has no symbols); mean_lo/mean_hi: (N, C) bounds
-    on each box's mean; tape: the boxes' own tape (row per box) for their sub-boxes.
+    on each box's mean; tape: the boxes' own tape (row per box) for their sub-boxes;
+    linear_lo/linear_hi (N, C) and gradient (N, C, 2): the mean of the target over any
+    sub-box S of box B lies in [linear_lo, linear_hi] + gradient . (centre(S) - centre(B)),
+    the centres computed as 0.5 lo + 0.5 hi (gradient per UV unit); where a box has no
+    such part (several triangles, unbounded) linear_lo/hi are -inf/inf and gradient 0.
 
     Unpacks as its two bounds: ``lo, hi = sampler.bounds(...)``.
     """
@@ -45,6 +52,9 @@ class Bounds:
     mean_lo: np.ndarray | None = None
     mean_hi: np.ndarray | None = None
     tape: Any = None
+    linear_lo: np.ndarray | None = None
+    linear_hi: np.ndarray | None = None
+    gradient: np.ndarray | None = None
 
     def __iter__(self):
         return iter((self.lo, self.hi))
@@ -71,7 +81,8 @@ class UVSampler(Protocol):
 
     def bounds(self, uv_lo: np.ndarray, uv_hi: np.ndarray, method: str = "aa", *,
                with_axis_weights: bool = False, with_mean: bool = False,
-               with_tape: bool = False, parent_tape: Any = None) -> Bounds:
+               with_tape: bool = False, parent_tape: Any = None,
+               with_linear: bool = False) -> Bounds:
         """Bounds over each box [uv_lo, uv_hi] (each (N, 2)); ``parent_tape``: rows of the
         tape of boxes containing these (used when the sampler declares tapes)."""
         ...

@@ -89,6 +89,43 @@ def mean_of_form(ar: Any, form: Any, u: Any, v: Any, blo: np.ndarray, bhi: np.nd
 _EPS = 2.0**-53
 
 
+def linear_of_form(form: Any, u: Any, v: Any, m: int):
+    """(lo, hi (m,), gradient (m, 2)) of a form over boxes inside one triangle: the form is
+    f = c + a_u e_u + a_v e_v + sum_k a_k e_k +- err with e = (x - x.c) / r exactly (x.c
+    and r the input forms' stored centre and radius, x.c = 0.5 lo + 0.5 hi), so its mean
+    over a sub-box S is c + (a_u / r_u, a_v / r_v) . (centre(S) - x.c) + [-rest, rest],
+    rest = sum_k |a_k| + err + the rounding of a / r (|a| 2^-52, as |centre(S) - x.c| <= r).
+    A plain value has gradient 0 and lo = hi = the value."""
+    parts = _affine_parts(form)
+    grad = np.zeros((m, 2))
+    if parts is None:
+        value = np.broadcast_to(np.asarray(form, dtype=np.float64), (m,))
+        return value.copy(), value.copy(), grad
+    c, ids, coef, err = parts
+    c = np.broadcast_to(c, (m,)).astype(np.float64, copy=True)
+    rest = np.broadcast_to(np.abs(err), (m,)).astype(np.float64, copy=True)
+    is_input = np.zeros(len(ids), dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for axis, x in enumerate((u, v)):
+            hit = np.flatnonzero(ids == x.ids[axis])
+            if not len(hit):
+                continue
+            is_input[hit[0]] = True
+            a = coef[hit[0]]
+            r = np.abs(np.broadcast_to(x.coef[axis], (m,)))
+            grad[:, axis] = np.where(r > 0, a / r, 0.0)
+            rest += np.where(r > 0, np.abs(a) * 2.0**-52, np.abs(a))
+        if (~is_input).any():
+            rest += np.abs(coef[~is_input]).sum(axis=0)
+        rest = rest * (1.0 + 2.0**-48) + 1e-300
+        lo, hi = c - rest, c + rest
+        lo = lo - (np.abs(lo) * _HALF_ULP + 1e-300)
+        hi = hi + (np.abs(hi) * _HALF_ULP + 1e-300)
+    bad = ~(np.isfinite(lo) & np.isfinite(hi) & np.isfinite(grad).all(axis=1))
+    lo[bad], hi[bad], grad[bad] = -np.inf, np.inf, 0.0
+    return lo, hi, grad
+
+
 def apply_multi_means(mlo: np.ndarray, mhi: np.ndarray, region: np.ndarray, multi: dict,
                  uv_lo: np.ndarray, uv_hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The pointwise-joined mean bounds tightened by the multi-triangle mean where it

@@ -17,6 +17,7 @@ from .errors import UnsupportedOptionError
 from .mean_bounds import (
     apply_multi_means,
     input_weights,
+    linear_of_form,
     mean_of_form,
     multi_geometry,
     pair_mean,
@@ -80,7 +81,7 @@ class Sampler:
     """
 
     simplify: bool = True
-    capabilities = Capabilities(axis_weights=True, mean=True, tape=True)
+    capabilities = Capabilities(axis_weights=True, mean=True, tape=True, linear=True)
 
     def __init__(self, graph: ir.Graph, data: mesh.MeshData, target: str | None = None,
                  name: str | None = None):
@@ -195,7 +196,7 @@ class Sampler:
     def bounds(self, uv_lo: np.ndarray, uv_hi: np.ndarray, method: str = "aa", *,
                with_axis_weights: bool = False, with_mean: bool = False,
                with_tape: bool = False, parent_tape: Tape | None = None,
-               chunk: int = 4096) -> Bounds:
+               with_linear: bool = False, chunk: int = 4096) -> Bounds:
         """Bounds of the target over each UV box [uv_lo, uv_hi] (each (N, 2)): ``lo``,
         ``hi`` (N, channels) contain the target's value at every point of the box that
         lies on a face of the material; NaN where the box meets no face.
@@ -210,9 +211,11 @@ class Sampler:
         box's mean (``mean_bounds``) from the same evaluation. ``parent_tape`` (a Tape of
         boxes containing these, row per box) evaluates each box with the program
         simplified by its parent's decisions; ``with_tape``: ``tape``, the boxes' own tape
-        (pass rows of it to their sub-boxes)."""
+        (pass rows of it to their sub-boxes). ``with_linear``: ``linear_lo``/``linear_hi``
+        and ``gradient`` of each box inside one triangle (``mean_bounds.linear_of_form``)."""
         return self._evaluate(uv_lo, uv_hi, method, chunk, weights=with_axis_weights,
-                              mean=with_mean, tape=parent_tape, want_tape=with_tape)
+                              mean=with_mean, tape=parent_tape, want_tape=with_tape,
+                              linear=with_linear)
 
     def mean_bounds(self, uv_lo: np.ndarray, uv_hi: np.ndarray, method: str = "aa",
                     chunk: int = 4096) -> tuple[np.ndarray, np.ndarray]:
@@ -228,7 +231,7 @@ class Sampler:
         means, each over its polygon of the box (see mean_bounds.py). A box partly off
         the faces (or whose cover is not certified) and "ia" fall back to ``bounds()``."""
         b = self._evaluate(uv_lo, uv_hi, method, chunk, weights=False, mean=True,
-                           tape=None, want_tape=False)
+                           tape=None, want_tape=False, linear=False)
         return b.mean_lo, b.mean_hi
 
     def set_texel_size(self, size: tuple[float, float]) -> None:
@@ -243,7 +246,7 @@ class Sampler:
         return [*missing_image_warnings(self.program), *tilt_warnings(self, tuple(resolution))]
 
     def _evaluate(self, uv_lo, uv_hi, method: str, chunk: int, weights: bool, mean: bool,
-                  tape: Tape | None, want_tape: bool) -> Bounds:
+                  tape: Tape | None, want_tape: bool, linear: bool) -> Bounds:
         if method not in METHODS:
             raise ValueError(f"method {method!r} is not one of {METHODS}")
         uv_lo = np.asarray(uv_lo, dtype=np.float64).reshape(-1, 2)
@@ -259,10 +262,15 @@ class Sampler:
         if tape is None or not self.simplify:
             tape = Tape.none(n)
         psig = tape.sig[region]
-        if mean:
+        linear = linear and symbolic
+        if mean or linear:
             npairs = np.bincount(region, minlength=n)
             single = (npairs[region] == 1) & self.domain.box_inside(tri, uv_lo[region],
                                                                     uv_hi[region])
+        if linear:
+            llo, lhi = np.full((n, c), -np.inf), np.full((n, c), np.inf)
+            grad = np.zeros((n, c, 2))
+        if mean:
             mlo, mhi = np.full((n, c), np.inf), np.full((n, c), -np.inf)
             multi = (multi_geometry(self.domain, c, region, tri, uv_lo, uv_hi)
                      if symbolic else None)
@@ -291,6 +299,11 @@ class Sampler:
                     blo, bhi = np.broadcast_to(blo, (m,)), np.broadcast_to(bhi, (m,))
                     join_by_region(np.minimum, lo[:, k], reg, blo, runs)
                     join_by_region(np.maximum, hi[:, k], reg, bhi, runs)
+                    if linear and single[rows].any():
+                        one = single[rows]
+                        flo, fhi, fg = linear_of_form(form, u, v, m)
+                        llo[reg[one], k], lhi[reg[one], k] = flo[one], fhi[one]
+                        grad[reg[one], k] = fg[one]
                     if mean:
                         flo, fhi = mean_of_form(ar, form, u, v, blo, bhi, single[rows])
                         join_by_region(np.minimum, mlo[:, k], reg, flo, runs)
@@ -322,4 +335,10 @@ class Sampler:
         own_tape = None
         if want_tape:
             own_tape = simp.decide(acc, tape, n) if use_tape else Tape.none(n)
-        return Bounds(lo, hi, axis_weights=w, mean_lo=mlo, mean_hi=mhi, tape=own_tape)
+        if not linear:
+            llo = lhi = grad = None
+        else:
+            off = zeroed | empty.any(axis=1)  # the film may zero it, or no face
+            llo[off], lhi[off], grad[off] = -np.inf, np.inf, 0.0
+        return Bounds(lo, hi, axis_weights=w, mean_lo=mlo, mean_hi=mhi, tape=own_tape,
+                      linear_lo=llo, linear_hi=lhi, gradient=grad)
