@@ -150,7 +150,8 @@ class BakeJob(SlicedJob):
 
     def _stages(self) -> Iterator[tuple[float, str]]:
         s = self.settings
-        counters = {"area_samples": 0, "point_samples": 0, "leaves": 0, "max_depth_reached": 0}
+        counters = {"area_samples": 0, "band_samples": 0, "point_samples": 0, "leaves": 0,
+                    "max_depth_reached": 0}
         leaves, texels, size, extra = None, None, None, {}
         if s.method == "mc":
             size = self._mc_size()
@@ -212,7 +213,6 @@ class BakeJob(SlicedJob):
     def _refine_edges(self, leaves: Leaves, counters: dict, start: float, extra: dict):
         s = self.settings
         cover = corner_cover(self.sampler, leaves.box_lo, leaves.box_hi)
-        counters["point_samples"] += 4 * len(leaves)
         edge = cover < 1.0
         _, level = self._levels(self._auto_n)
         extra["edge_level"] = level
@@ -291,6 +291,7 @@ class BakeJob(SlicedJob):
     @staticmethod
     def _count(stats: RefineStats, counters: dict) -> None:
         counters["area_samples"] += stats.area_samples
+        counters["band_samples"] += stats.band_samples
         counters["point_samples"] += stats.point_samples
 
     def _aa_size(self, leaves: Leaves, extra: dict) -> tuple[int, int]:

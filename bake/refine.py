@@ -6,7 +6,8 @@ operator can interleave timer events). A region is
 
 * dropped when its bound is NaN (no face in the box);
 * a leaf when its bound half-width is within the tolerance in every channel and
-  it is not on an island edge, or when it cannot be split any more (maximum
+  it is not on an island edge (its corners, located on the faces without evaluating
+  the target), or when it cannot be split any more (maximum
   level on both axes, or the evaluation budget is spent); or, when the texel size is
   known, when the rest beside its exact linear part is within the tolerance (flag
   LINEAR: every texel it covers gets its mean from that linear part, so a box spanning
@@ -48,6 +49,11 @@ MEAN = 32  # nested in one texel: lo/hi bound the box's mean only (Bounds.mean_l
 LINEAR = 64  # the mean over any sub-box S is in [lo, hi] + grad . (centre(S) - centre)
 
 EDGE_INSET = 1e-6  # corner probes sit this fraction of the box edge inside the box
+# the boundary band of a texel-wide box whose mean is bounded without it (UV units): wider
+# than the rounding a UV coordinate carries into the shader (Cycles' float32 barycentric
+# interpolation: up to 5e-6 in the mesh model at u = 1), so the inner box cannot reach
+# the edge; its share of a box of edge e is about 4 BAND_INSET / e
+BAND_INSET = 2.0**-16
 
 
 @dataclass
@@ -100,8 +106,9 @@ _LEAF_FIELDS = ("box_lo", "box_hi", "lo", "hi", "level", "flags", "cover", "grad
 class RefineStats:
     """Counters reported in stats.json."""
 
-    area_samples: int = 0  # region bound evaluations
-    point_samples: int = 0  # point evaluations (edge probes)
+    area_samples: int = 0  # region bound evaluations (band_samples included)
+    band_samples: int = 0  # of which inner boxes of the boundary band
+    point_samples: int = 0  # point evaluations of the target (split-axis probes)
     levels: int = 0  # batches processed
     dropped_area: float = 0.0  # UV area found to have no face
     root_area: float = 0.0
@@ -181,8 +188,7 @@ def corner_cover(sampler, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     corners = np.concatenate(
         [a, np.stack([b[:, 0], a[:, 1]], 1), np.stack([a[:, 0], b[:, 1]], 1), b]
     )
-    values = np.asarray(sampler.points(corners), dtype=np.float64).reshape(4, len(lo), -1)
-    return (~np.isnan(values).any(axis=2)).mean(axis=0)
+    return np.asarray(sampler.on_faces(corners), dtype=bool).reshape(4, len(lo)).mean(axis=0)
 
 
 def point_axis_weights(sampler, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -370,6 +376,7 @@ class Refiner:
             return
         nested = (np.all(level >= np.asarray(self.texel_level), axis=1) if self.uses_means
                   else np.zeros(len(lo), dtype=bool))
+        parent_tape = tape
         blo, bhi, w, tape, means, lin = evaluate_bounds(
             self.sampler, lo, hi, self.method, self.uses_axis_weights, tape, self.uses_tapes,
             nested.any(), self.uses_linear)
@@ -387,6 +394,13 @@ class Refiner:
                                                                          strict=True))
             half = np.where(by_mean[:, None], mhalf, half)
             ok |= by_mean
+            band = self._band_means(lo, hi, level, blo, bhi, nested & ~empty & ~ok,
+                                    parent_tape)
+            if band is not None:
+                rows, mlo, mhi = band
+                blo[rows], bhi[rows], half[rows] = mlo, mhi, 0.5 * (mhi - mlo)
+                by_mean[rows] = True
+                ok[rows] = True
         grad = np.zeros(blo.shape + (2,))
         by_linear = np.zeros(len(lo), dtype=bool)
         if lin is not None:  # the rest beside the linear part certifies every texel's mean
@@ -415,12 +429,43 @@ class Refiner:
             if tape is not None:
                 self._split_tapes.append(tape.take(np.flatnonzero(split)))
 
+    def _band_means(self, lo, hi, level, blo, bhi, candidates, parent_tape):
+        """Boxes the size of a texel whose mean missed the tolerance, bounded again as the
+        mean
+        over the box less a boundary band BAND_INSET wide: a jump lying on the box's
+        edge (a UV-aligned checker, lattice or brick at a power-of-two scale) has no
+        area, and the band's share s of the box times the box's own bound is all it
+        adds: mean in (1 - s) [inner mean] + s [blo, bhi]. Returns (rows, lo, hi) of the
+        boxes now within the tolerance, or None."""
+        first = candidates & np.all(level == np.asarray(self.texel_level), axis=1)
+        size = hi - lo
+        share = 1.0 - np.prod(1.0 - 2.0 * BAND_INSET / size, axis=1)
+        share = np.minimum(share * (1.0 + 1e-9) + 1e-15, 1.0)  # rounded up
+        band_half = 0.5 * share[:, None] * (bhi - blo)
+        first &= np.all(band_half < self.tolerance, axis=1)
+        rows = np.flatnonzero(first)
+        if not len(rows) or self.stats.area_samples + len(rows) > self.max_regions:
+            return None
+        tape = None if parent_tape is None else parent_tape.take(rows)
+        _, _, _, _, means, _ = evaluate_bounds(
+            self.sampler, lo[rows] + BAND_INSET, hi[rows] - BAND_INSET, self.method, False,
+            tape, False, True)
+        self.stats.area_samples += len(rows)
+        self.stats.band_samples += len(rows)
+        s = share[rows, None]
+        with np.errstate(invalid="ignore", over="ignore"):
+            mlo = np.minimum(means[0], means[0] + s * (blo[rows] - means[0]))
+            mhi = np.maximum(means[1], means[1] + s * (bhi[rows] - means[1]))
+            mlo = mlo - (4 * 2.0**-53) * (np.abs(mlo) + np.abs(blo[rows])) - 1e-300
+            mhi = mhi + (4 * 2.0**-53) * (np.abs(mhi) + np.abs(bhi[rows])) + 1e-300
+        good = np.all(0.5 * (mhi - mlo) <= self.tolerance, axis=1)
+        return rows[good], mlo[good], mhi[good]
+
     def _cover(self, lo, hi, probe) -> np.ndarray:
         """Corner-probe cover of the regions in ``probe`` (1 elsewhere)."""
         cover = np.ones(len(lo))
         if self.detect_edges and probe.any():
             cover[probe] = corner_cover(self.sampler, lo[probe], hi[probe])
-            self.stats.point_samples += 4 * int(probe.sum())
         return cover
 
     def _axes(self, lo, hi, level, half, w, split, ok) -> np.ndarray:

@@ -43,6 +43,9 @@ class FunctionSampler:
     def bake_warnings(self, resolution: tuple[int, int]) -> list[str]:
         return []
 
+    def on_faces(self, uv: np.ndarray) -> np.ndarray:
+        return self._on_disk(np.asarray(uv, dtype=np.float64).reshape(-1, 2))
+
     def _on_disk(self, uv: np.ndarray) -> np.ndarray:
         if self.disk is None:
             return np.ones(len(uv), dtype=bool)

@@ -60,11 +60,12 @@ def _axis_spans(a: np.ndarray, b: np.ndarray, n: int):
     return a, b, i0, i1
 
 
-def _overlaps(leaves: Leaves, width: int, height: int, chunk: int = PAIR_CHUNK):
+def _overlaps(leaves: Leaves, width: int, height: int, chunk: int = PAIR_CHUNK,
+              offsets: bool = False):
     """Chunks of (leaf, texel, area, offset): each leaf's overlap area (in texels, times
-    its cover) with each texel it meets, and the overlap's centre minus the leaf's (P, 2)
-    in UV units. Leaves go in order of their first row, so a chunk's texels span few rows;
-    a leaf larger than a chunk is split across chunks."""
+    its cover) with each texel it meets, and with ``offsets`` the overlap's centre minus
+    the leaf's (P, 2) in UV units (else None). Leaves go in order of their first row, so a
+    chunk's texels span few rows; a leaf larger than a chunk is split across chunks."""
     ax, bx, x0, x1 = _axis_spans(leaves.box_lo[:, 0] * width, leaves.box_hi[:, 0] * width,
                                  width)
     ay, by, y0, y1 = _axis_spans(leaves.box_lo[:, 1] * height,
@@ -86,12 +87,17 @@ def _overlaps(leaves: Leaves, width: int, height: int, chunk: int = PAIR_CHUNK):
         oy = np.minimum(by[leaf], j + 1) - np.maximum(ay[leaf], j)
         area = ox * oy * leaves.cover[leaf]
         keep = area > 0.0  # no 0 * inf
-        offset = np.stack([
-            (0.5 * (np.maximum(ax[leaf], i) + np.minimum(bx[leaf], i + 1))
-             - 0.5 * (ax[leaf] + bx[leaf])) / width,
-            (0.5 * (np.maximum(ay[leaf], j) + np.minimum(by[leaf], j + 1))
-             - 0.5 * (ay[leaf] + by[leaf])) / height], axis=1)
-        yield leaf[keep], (j * width + i)[keep], area[keep], offset[keep]
+        offset = None
+        if offsets:
+            leaf, i, j = leaf[keep], i[keep], j[keep]
+            offset = np.stack([
+                (0.5 * (np.maximum(ax[leaf], i) + np.minimum(bx[leaf], i + 1))
+                 - 0.5 * (ax[leaf] + bx[leaf])) / width,
+                (0.5 * (np.maximum(ay[leaf], j) + np.minimum(by[leaf], j + 1))
+                 - 0.5 * (ay[leaf] + by[leaf])) / height], axis=1)
+            yield leaf, j * width + i, area[keep], offset
+            continue
+        yield leaf[keep], (j * width + i)[keep], area[keep], offset
 
 
 def _finite_abs(x: np.ndarray) -> np.ndarray:
@@ -122,30 +128,36 @@ def _sums(leaves: Leaves, width: int, height: int, with_mid: bool) -> dict:
     out = {k: np.zeros((size, c)) for k in per_leaf}
     out.update(area=np.zeros(size), count=np.zeros(size), mag_any=np.zeros(size))
     passes = 0
+    chunk = PAIR_CHUNK // 4 if sloped else PAIR_CHUNK  # a sloped overlap holds more arrays
     with np.errstate(invalid="ignore", over="ignore"):
-        for leaf, texel, area, offset in _overlaps(leaves, width, height):
+        for leaf, texel, area, offset in _overlaps(leaves, width, height, chunk, sloped):
             passes += 1
             t0, t1 = (int(texel.min()), int(texel.max()) + 1) if len(texel) else (0, 0)
             t, sl = texel - t0, slice(t0, t1)
             out["area"][sl] += np.bincount(t, area, t1 - t0)
             out["count"][sl] += np.bincount(t, None, t1 - t0)
-            values = {key: v[leaf] for key, v in per_leaf.items()}
-            if sloped:
-                g = leaves.grad[leaf]  # (P, C, 2) per UV unit
-                off = g[..., 0] * offset[:, None, 0] + g[..., 1] * offset[:, None, 1]
-                for key in ("lo", "hi", "mid"):
-                    if key in values:
-                        values[key] = values[key] + off
-                # |off| and the coordinates' rounding (offsets within 1 UV unit)
-                values["mag"] = values["mag"] + np.abs(off) + (
-                    np.abs(g[..., 0]) * (np.abs(offset[:, None, 0]) + 1.0)
-                    + np.abs(g[..., 1]) * (np.abs(offset[:, None, 1]) + 1.0))
-            out["mag_any"][sl] += np.bincount(t, values["mag"].max(axis=1), t1 - t0)
-            for key, vals in values.items():
-                for ch in range(c):  # a loop over channels
-                    out[key][sl, ch] += np.bincount(t, area * vals[:, ch], t1 - t0)
+            mag_any = np.zeros(len(leaf))
+            for ch in range(c):  # a loop over channels
+                off, off_mag = (_linear_offset(leaves.grad[leaf, ch], offset) if sloped
+                                else (0.0, 0.0))
+                for key, v in per_leaf.items():
+                    vals = v[leaf, ch] + (off_mag if key == "mag" else off)
+                    out[key][sl, ch] += np.bincount(t, area * vals, t1 - t0)
+                    if key == "mag":
+                        mag_any = np.maximum(mag_any, vals)
+            out["mag_any"][sl] += np.bincount(t, mag_any, t1 - t0)
     out["count"] += passes  # one more rounding per pass
     return out
+
+
+def _linear_offset(grad: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A LINEAR leaf's linear part at each overlap's centre, grad (P, 2) . offset (P, 2),
+    and what it adds to the overlap's magnitude: its own size and the rounding of the
+    coordinates it was computed from (offsets within 1 UV unit)."""
+    off = grad[:, 0] * offset[:, 0] + grad[:, 1] * offset[:, 1]
+    rounding = (np.abs(grad[:, 0]) * (np.abs(offset[:, 0]) + 1.0)
+                + np.abs(grad[:, 1]) * (np.abs(offset[:, 1]) + 1.0))
+    return off, np.abs(off) + rounding
 
 
 def _texel_bounds(s: dict, width: int, height: int):

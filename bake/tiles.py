@@ -81,6 +81,7 @@ def merge(results: list[TileResult]) -> tuple[Leaves, RefineStats]:
     leaves = leaves.take(merge_order(np.concatenate([r.order for r in results])))
     stats = RefineStats(
         area_samples=sum(r.stats.area_samples for r in results),
+        band_samples=sum(r.stats.band_samples for r in results),
         point_samples=sum(r.stats.point_samples for r in results),
         levels=max(r.stats.levels for r in results),
         dropped_area=sum(r.stats.dropped_area for r in results),

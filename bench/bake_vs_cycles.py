@@ -149,11 +149,12 @@ def region_cost(s: api.Sampler) -> float:
 
 
 def aa_bake(s: api.Sampler, res: int, cap: int, cfg: dict):
-    """The AA bake (median wall time of repeats when cheap): (BakeResult, s, repeats)."""
+    """The AA bake on every core, as Cycles bakes (median wall time of repeats when cheap):
+    (BakeResult, s, repeats)."""
     def run():
         t = time.perf_counter()
         r = bake_texture(s, resolution=res, tolerance=TOL, method="aa", margin=0,
-                         max_regions=cap)
+                         max_regions=cap, jobs=0)
         return r, time.perf_counter() - t
     r, t = run()
     ts = [t]

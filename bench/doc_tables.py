@@ -360,10 +360,31 @@ def jobs_md(res: dict) -> str:
         rows.append([jobs, " / ".join(f"{t:.1f}" for t in times), ratios,
                      f"{res['median_speedup'][jobs]:.2f}×"])
     head = ["jobs", "seconds per bake (rounds)", "paired speed-ups", "median"]
+    load = res["machine"].get("loadavg_start")
     note = (f"\n{res['material']} {res['resolution']}², tolerance "
             f"1/{round(1 / res['tolerance'])}, {res['pairs']} alternating rounds, "
-            f"{res['cpu_count']} cores shared with other engineers' runs "
-            f"({res['machine']['date'][:10]}); textures bit-identical across job counts.\n")
+            f"{res['cpu_count']} cores ({res['machine']['date'][:10]}, load "
+            f"{load[0]:.1f} at the start, the benchmark's own processes included); "
+            "textures bit-identical across job counts.\n")
+    return _table(head, rows) + note
+
+
+def linear_md(res: dict) -> str:
+    """bench/bench_linear.py: the same bake with LINEAR leaves on and off."""
+    head = ["material", "linear", "seconds per bake (rounds)", "regions / texel",
+            "certified max", "texels over tolerance", "paired speed-up (median)"]
+    rows = []
+    for name, r in res["materials"].items():
+        for mode in ("on", "off"):
+            runs = r["runs"][mode]
+            last = runs[-1]
+            speed = (f"{', '.join(f'{x:.2f}' for x in r['paired_speedup'])} "
+                     f"({r['median_speedup']:.2f}×)" if mode == "on" else "")
+            rows.append([name, mode, " / ".join(f"{x['seconds']:.1f}" for x in runs),
+                         f"{last['regions_per_texel']:.3f}", f"{last['certified_max']:.4f}",
+                         str(last["over_tolerance"]), speed])
+    note = (f"\n{res['resolution']}², tolerance 1/{round(1 / res['tolerance'])}, one process, "
+            f"{res['pairs']} alternating rounds, {_load_note(res['machine'])}.\n")
     return _table(head, rows) + note
 
 
@@ -382,6 +403,7 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "lightfield_cycles": lambda: lightfield_cycles_md(load("lightfield")),
     "memory": lambda: memory_md(load("memory")),
     "jobs": lambda: jobs_md(load("jobs")),
+    "linear": lambda: linear_md(load("linear")),
 }
 # the tables of stability_measure.py's sections that docs/stability.md shows
 STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap", 0),
@@ -390,7 +412,7 @@ STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap"
 BLOCKS.update({f"stability-{sec}-{i}": (lambda sec=sec, i=i: stability_md(sec, i))
                for sec, i in STABILITY})
 DATA_FILES = ("aa_core", "table1", "bake_vs_cycles", "noise", "tape", "demo", "lightfield",
-              "memory", "stability", "jobs")
+              "memory", "stability", "jobs", "linear")
 
 
 def blocks(text: str) -> list[tuple[str, str]]:

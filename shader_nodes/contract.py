@@ -79,6 +79,11 @@ class UVSampler(Protocol):
         """The target at each UV point: (N, 2) -> (N, channels), NaN off the faces."""
         ...
 
+    def on_faces(self, uv: np.ndarray) -> np.ndarray:
+        """(N,) bool: the UV point lies on a face (where ``points`` is not NaN), found
+        without evaluating the target."""
+        ...
+
     def bounds(self, uv_lo: np.ndarray, uv_hi: np.ndarray, method: str = "aa", *,
                with_axis_weights: bool = False, with_mean: bool = False,
                with_tape: bool = False, parent_tape: Any = None,

@@ -189,6 +189,10 @@ class Sampler:
                 axis=1))
         return out
 
+    def on_faces(self, uv: np.ndarray) -> np.ndarray:
+        """(N,) bool: the point lies on a face of the material (``points`` is not NaN)."""
+        return self.domain.locate(uv)[0] >= 0
+
     def uv_island_bboxes(self) -> np.ndarray:
         """(I, 4) (umin, vmin, umax, vmax) of each UV island of the material's faces."""
         return self.domain.island_bboxes()

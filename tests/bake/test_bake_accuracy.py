@@ -118,6 +118,7 @@ class _PointwiseBounds:
     def __init__(self, sampler):
         self._s = sampler
         self.channels, self.points = sampler.channels, sampler.points
+        self.on_faces = sampler.on_faces
         self.uv_island_bboxes, self.is_colour = sampler.uv_island_bboxes, sampler.is_colour
         self.name, self.target = sampler.name, sampler.target
         self.set_texel_size, self.bake_warnings = sampler.set_texel_size, sampler.bake_warnings

@@ -16,7 +16,7 @@ from affine_bake.bake.errorplot import error_plot, text_mask
 from affine_bake.bake.synthetic import FunctionSampler
 
 STATS_KEYS = {"resolution", "tolerance", "method", "target", "wall_s", "area_samples",
-              "point_samples", "leaves", "max_depth_reached", "certified_max_error",
+              "band_samples", "point_samples", "leaves", "max_depth_reached", "certified_max_error",
               "pixels_over_tolerance", "files"}
 FILE_KEYS = {"texture", "png", "bounds", "error_plot", "preview", "stats"}
 

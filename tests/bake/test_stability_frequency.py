@@ -63,7 +63,9 @@ def test_bake_stops_at_max_depth_and_reports(max_depth):
     assert dt < 60
     assert st["max_depth_reached"] == max_depth
     assert st["leaves"] == 4 ** max_depth
-    assert st["area_samples"] < 2 * 4 ** max_depth
+    # the refinement proper, and at most one boundary-band try per texel beside it
+    assert st["area_samples"] - st["band_samples"] < 2 * 4 ** max_depth
+    assert st["band_samples"] <= 256
     assert st["pixels_over_tolerance"] == st["covered_texels"] == 256
     assert 0.3 < st["certified_max_error"] < 0.6
     chk = su.check_bake(s, r)

@@ -102,20 +102,25 @@ ESTIMATE_OVER_PEAK = 1.09  # jobs/scene.py: the estimate is ~6-9 % over the meas
 @pytest.mark.parametrize("n", [1024])
 def test_estimate_is_at_least_the_measured_peak(tmp_path, n):
     """A real CLI bake's peak resident memory above a 16² bake's (Python, bpy, the file)
-    stays within the estimate, and the estimate is at most 9 % over the measurement."""
+    stays within the estimate, and the estimate is at most 9 % over the measurement of
+    the costliest case: leaves without a linear part (method ia), whose rasteriser holds
+    the most per overlap. The default bake of the same gradient, whose few LINEAR leaves
+    rasterise in smaller chunks, stays within it too."""
     blend = tmp_path / "s.blend"
     name = uv_gradient_blend(blend)
     oracle.reset_scene()
     common = ["bake", str(blend), "--object", name, "--quiet", "--margin", "16"]
     rc0, base = _peak_rss([*common, "--resolution", "16", "--out", str(tmp_path / "a")],
                           tmp_path)
-    rc1, peak = _peak_rss([*common, "--resolution", str(n), "--out", str(tmp_path / "b")],
-                          tmp_path)
-    assert rc0 == 0 and rc1 == 0
     estimate = memory_estimate(n, 3)
-    print(f"estimate / measured peak: {estimate / (peak - base):.3f}")
-    assert peak - base <= estimate, (peak - base, estimate)
-    assert estimate <= ESTIMATE_OVER_PEAK * (peak - base), (peak - base, estimate)
+    for method, out in (("ia", "b"), ("aa", "c")):
+        rc1, peak = _peak_rss([*common, "--resolution", str(n), "--method", method,
+                               "--out", str(tmp_path / out)], tmp_path)
+        assert rc0 == 0 and rc1 == 0
+        print(f"{method}: estimate / measured peak: {estimate / (peak - base):.3f}")
+        assert peak - base <= estimate, (method, peak - base, estimate)
+        if method == "ia":
+            assert estimate <= ESTIMATE_OVER_PEAK * (peak - base), (peak - base, estimate)
 
 
 def test_available_memory_is_plausible():
