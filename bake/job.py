@@ -31,6 +31,7 @@ from .texels import (
     finer_area_share,
     mc_texels,
     rasterize,
+    stopped_texels,
 )
 
 REFINE_SHARE = 0.85  # progress fraction given to refinement / sampling
@@ -324,6 +325,30 @@ class BakeJob(SlicedJob):
             return c == "srgb"
         return self.sampler.channels == 3 and bool(self.sampler.is_colour)
 
+    def _limit_warnings(self, leaves, error, covered, extra) -> list[str]:
+        """One warning per limit that left texels over the tolerance: which limit, how
+        many texels, how to lift it."""
+        if leaves is None or not len(leaves):
+            return []
+        s = self.settings
+        over = covered & (error > s.tolerance)
+        if not over.any():
+            return []
+        counts = stopped_texels(leaves, over)
+        out = []
+        if counts["depth"]:
+            level = extra.get("max_level")
+            out.append(f"{counts['depth']} texels stayed over the tolerance where refinement "
+                       f"reached the maximum depth (level {level}, regions of 1/{2**level} UV):"
+                       f" raise max_depth (--max-depth) above {level}, or the tolerance "
+                       "(a jump or detail finer than a texel needs depth for its share)")
+        if counts["budget"]:
+            out.append(f"{counts['budget']} texels stayed over the tolerance where the region "
+                       f"budget ({s.max_regions} evaluations) ran out: raise max_regions "
+                       "(--max-regions), "
+                       "lower the resolution or raise the tolerance")
+        return out
+
     def _result(self, tx: Texels, value, size, leaves, counters, extra) -> BakeResult:
         s = self.settings
         certified = s.method != "mc"
@@ -342,7 +367,8 @@ class BakeJob(SlicedJob):
             "colorspace": "srgb" if self._srgb() else "linear",
             "area_samples_per_texel": counters["area_samples"] / (size[0] * size[1]),
             "files": {k: str(p) for k, p in self.paths.items()}, **extra,
-            "warnings": self.sampler.bake_warnings(tuple(size)),
+            "warnings": [*self.sampler.bake_warnings(tuple(size)),
+                         *self._limit_warnings(leaves, error, covered, extra)],
         }
         return BakeResult(value, tx.lo, tx.hi, tx.coverage, error, size, stats,
                           dict(stats["files"]), leaves)

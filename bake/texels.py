@@ -284,6 +284,20 @@ def detail_report(leaves: Leaves, tiles: int = 8) -> dict:
     }
 
 
+def stopped_texels(leaves: Leaves, over: np.ndarray) -> dict[str, int]:
+    """Texels over the tolerance (``over`` (H, W) bool) that a leaf stopped by a limit
+    overlaps: {"depth": LIMIT leaves' texels, "budget": BUDGET leaves'}."""
+    height, width = over.shape
+    out = {}
+    for name, flag in (("depth", LIMIT), ("budget", BUDGET)):
+        hit = np.zeros(width * height, dtype=bool)
+        stopped = leaves.take((leaves.flags & flag) != 0)
+        for _, texel, _, _ in _overlaps(stopped, width, height):
+            hit[texel] = True
+        out[name] = int((hit.reshape(height, width) & over).sum())
+    return out
+
+
 # margin ---------------------------------------------------------------------------
 _NEIGHBOURS = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) != (0, 0)]
 

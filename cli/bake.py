@@ -22,6 +22,8 @@ def add_parser(sub) -> None:
     bake.add_argument("--method", choices=BAKE_METHODS, default="aa")
     bake.add_argument("--samples", type=int, default=16, help="samples per texel for mc")
     bake.add_argument("--max-depth", type=int, default=14)
+    bake.add_argument("--max-regions", type=int, default=4_000_000,
+                      help="region evaluations per map before refinement stops")
     bake.add_argument("--margin", type=int, default=16)
     bake.add_argument("--jobs", type=int, default=0,
                       help="worker processes refining tiles in parallel (default 0: one per "
@@ -61,7 +63,8 @@ def request_from_args(args: argparse.Namespace):
         object_name=args.object, material=args.material, target=args.target,
         resolution=parse_resolution(args.resolution), tolerance=args.tolerance,
         method=args.method, samples=args.samples, max_depth=args.max_depth,
-        margin=args.margin, out_dir=str(Path(args.out).resolve()), overwrite=args.overwrite,
+        max_regions=args.max_regions, margin=args.margin,
+        out_dir=str(Path(args.out).resolve()), overwrite=args.overwrite,
         uv_map=args.uv_map, jobs=args.jobs,
     ))
 

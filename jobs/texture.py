@@ -58,12 +58,16 @@ class BakeRequest(Request):
     target: str = "emit"  # "emit", "pbr", or "Node Name:Input Name"
     samples: int = 16     # MC samples per texel
     max_depth: int | None = None
+    max_regions: int = 4_000_000  # region evaluations per map before refinement stops
     margin: int = 16
     pack: bool = False  # pack the image datablocks into the .blend instead of linking files
     jobs: int = 0  # worker processes refining tiles of a map; 0: one per core
 
     def validate(self, flag: str = "", max_resolution: int | None = MAX_RESOLUTION) -> None:
         super().validate(flag, max_resolution)
+        if not (isinstance(self.max_regions, int) and self.max_regions > 0):
+            raise BakeInputError(f"{flag}max-regions must be a number of region evaluations "
+                                 f"> 0, not {self.max_regions!r}")
         if not (isinstance(self.jobs, int) and self.jobs >= 0):
             raise BakeInputError(f"{flag}jobs must be a number of processes >= 0 (0: one per "
                                  f"core), not {self.jobs!r}")
@@ -249,7 +253,7 @@ class TextureBakeJob(SlicedJob):
         return BakeSettings(resolution=r.resolution, tolerance=r.tolerance, method=r.method,
                             max_depth=r.max_depth, margin=r.margin, out_dir=r.out_dir,
                             overwrite=r.overwrite, name=self._file_stem(stem),
-                            samples=r.samples, jobs=self.jobs)
+                            samples=r.samples, max_regions=r.max_regions, jobs=self.jobs)
 
     def _constant_map(self, stem: str) -> bool:
         """A PBR input whose bound over the whole UV domain is within the tolerance is
