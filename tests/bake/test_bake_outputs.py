@@ -183,3 +183,30 @@ def test_progress_reports(tmp_path):
     fractions = [f for f, _ in seen]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0
     assert all(isinstance(m, str) and m for _, m in seen)
+
+
+def _fast_wave(ar, u, v):
+    return [0.5 + 0.5 * ar.sin(u * 400.0), u * 0.0, v * 0.0]
+
+
+@pytest.mark.parametrize("limit, kw, words", [
+    ("depth", {"max_depth": 5}, ("maximum depth (level 5", "--max-depth")),
+    ("budget", {"max_regions": 300}, ("region budget (300 evaluations)", "--max-regions")),
+])
+def test_a_limit_that_leaves_texels_over_is_named_with_how_to_lift_it(limit, kw, words):
+    """sin(400 u) at 16²: no texel converges before the limit; the warning names the limit,
+    counts the texels it left over the tolerance and says which setting lifts it."""
+    r = bake_texture(FunctionSampler(_fast_wave, 3), 16, margin=0, **kw)
+    over = r.stats["pixels_over_tolerance"]
+    assert over > 0
+    named = [w for w in r.stats["warnings"] if words[0] in w]
+    assert len(named) == 1 and words[1] in named[0]
+    assert int(named[0].split()[0]) == over  # every texel over is there because of it
+    other = "budget" if limit == "depth" else "maximum depth"
+    assert not any(other in w for w in r.stats["warnings"])
+
+
+def test_no_limit_warning_when_every_texel_is_within_tolerance():
+    r = bake_texture(FunctionSampler(wave, 3), 16, tolerance=1 / 32, margin=0)
+    assert r.stats["pixels_over_tolerance"] == 0
+    assert not any("over the tolerance" in w for w in r.stats["warnings"])
