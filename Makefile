@@ -49,7 +49,7 @@ $(STAMP): pyproject.toml
 	@$(PYTHON_313) -c 'import sys; sys.exit(sys.version_info[:2] != (3, 13))' || { \
 	  echo "error: $(PYTHON_313) is not Python 3.13" >&2; exit 1; }
 	test -x $(PY) || $(PYTHON_313) -m venv $(VENV)
-	$(PIP) install "bpy==$(BPY)" "numpy>=2" "OpenEXR==$(OPENEXR)" pytest hypothesis ruff matplotlib pyinstrument
+	$(PIP) install "bpy==$(BPY)" "numpy>=2" "OpenEXR==$(OPENEXR)" pytest hypothesis ruff matplotlib pyinstrument distributed
 	$(PIP) install --no-deps -e .
 	touch $(STAMP)
 
@@ -57,7 +57,7 @@ $(CORE_STAMP): pyproject.toml
 	@test -n "$(PYTHON_313)" || { echo "error: Python 3.13 is required for $(CORE_VENV)" >&2; exit 1; }
 	test -x $(CORE_VENV)/bin/python || $(PYTHON_313) -m venv $(CORE_VENV)
 	$(CORE_VENV)/bin/python -m pip --disable-pip-version-check -q install "numpy>=2" \
-	  "OpenEXR==$(OPENEXR)" pillow pytest hypothesis
+	  "OpenEXR==$(OPENEXR)" pillow pytest hypothesis distributed
 	$(CORE_VENV)/bin/python -m pip --disable-pip-version-check -q install --no-deps -e .
 	touch $(CORE_STAMP)
 

@@ -19,6 +19,7 @@ import numpy as np
 from ..aa_core import BAKE_METHODS
 from ..shader_nodes.contract import UVSampler
 from . import outputs, tiles
+from .cluster import ClusterTiles
 from .errorplot import error_plot
 from .pool import WorkerPool, resolve_jobs
 from .refine import Leaves, Refiner, RefineStats, corner_cover, grid_roots
@@ -77,6 +78,7 @@ class BakeSettings:
     simplify: bool = True  # tape simplification: children evaluate the pruned program
     linear: bool = True  # a box certifies the texels it covers from its linear part
     jobs: int | None = 1  # worker processes refining tiles (None or 0: one per core)
+    scheduler: str | None = None  # a Dask scheduler's address: tiles go to its cluster
 
     def check(self) -> None:
         if self.method not in BAKE_METHODS:
@@ -138,7 +140,10 @@ class BakeJob(SlicedJob):
             outputs.refuse_existing(self.paths, self.settings.overwrite)
         self.jobs = resolve_jobs(self.settings.jobs)
         self.worker_pids: list[int] = []
-        self._pool: WorkerPool | None = None
+        self._pool: WorkerPool | ClusterTiles | None = None
+        if self.settings.scheduler:  # connect up front: a bad address fails before work
+            self._pool = ClusterTiles(self.settings.scheduler, sampler.worker_parts())
+            self.jobs = max(2, self._pool.workers)
         self._worker_peak = 0
         self._begin()
 
@@ -208,7 +213,7 @@ class BakeJob(SlicedJob):
                         max_depth_reached=int(leaves.level.max()) if len(leaves) else 0)
         self._close_pool()
         extra["workers"] = {"jobs": resolve_jobs(s.jobs), "tiled": self.jobs > 1,
-                            "worker_peak_rss": self._worker_peak}
+                            "scheduler": s.scheduler, "worker_peak_rss": self._worker_peak}
         return leaves
 
     def _refine_edges(self, leaves: Leaves, counters: dict, start: float, extra: dict):
@@ -256,14 +261,15 @@ class BakeJob(SlicedJob):
                 break
             if tiles.over_budget(evaluations, work):
                 return self._go_serial()
+            where = "cluster workers" if self.settings.scheduler else "workers"
             yield start + (end - start) * area / total, (
-                f"{what} on {self.jobs} workers: {evaluations} regions, "
+                f"{what} on {self.jobs} {where}: {evaluations} regions, "
                 f"{area / total:.0%} of the UV area settled")
         if tiles.over_budget(sum(r.stats.area_samples for r in results), work, results):
             return self._go_serial()
         return tiles.merge(results)
 
-    def _workers(self, parts) -> WorkerPool:
+    def _workers(self, parts) -> WorkerPool | ClusterTiles:
         if self._pool is None:
             self._pool = WorkerPool(parts(), self.jobs)
             self.worker_pids += self._pool.pids

@@ -28,6 +28,9 @@ def add_parser(sub) -> None:
     bake.add_argument("--jobs", type=int, default=0,
                       help="worker processes refining tiles in parallel (default 0: one per "
                            "core; 1: in this process)")
+    bake.add_argument("--scheduler", metavar="ADDRESS",
+                      help="refine tiles on the Dask cluster of this scheduler (e.g. "
+                           "tcp://10.0.0.5:8786; needs `pip install distributed`)")
     bake.add_argument("--uv-map", help="UV map to bake into (default: the active render one)")
     bake.add_argument("--out", required=True, help="output folder")
     bake.add_argument("--overwrite", action="store_true", help="replace existing outputs")
@@ -65,7 +68,7 @@ def request_from_args(args: argparse.Namespace):
         method=args.method, samples=args.samples, max_depth=args.max_depth,
         max_regions=args.max_regions, margin=args.margin,
         out_dir=str(Path(args.out).resolve()), overwrite=args.overwrite,
-        uv_map=args.uv_map, jobs=args.jobs,
+        uv_map=args.uv_map, jobs=args.jobs, scheduler=args.scheduler,
     ))
 
 

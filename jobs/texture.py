@@ -62,6 +62,7 @@ class BakeRequest(Request):
     margin: int = 16
     pack: bool = False  # pack the image datablocks into the .blend instead of linking files
     jobs: int = 0  # worker processes refining tiles of a map; 0: one per core
+    scheduler: str | None = None  # a Dask scheduler's address: tiles go to its cluster
 
     def validate(self, flag: str = "", max_resolution: int | None = MAX_RESOLUTION) -> None:
         super().validate(flag, max_resolution)
@@ -253,7 +254,8 @@ class TextureBakeJob(SlicedJob):
         return BakeSettings(resolution=r.resolution, tolerance=r.tolerance, method=r.method,
                             max_depth=r.max_depth, margin=r.margin, out_dir=r.out_dir,
                             overwrite=r.overwrite, name=self._file_stem(stem),
-                            samples=r.samples, max_regions=r.max_regions, jobs=self.jobs)
+                            samples=r.samples, max_regions=r.max_regions, jobs=self.jobs,
+                            scheduler=r.scheduler)
 
     def _constant_map(self, stem: str) -> bool:
         """A PBR input whose bound over the whole UV domain is within the tolerance is

@@ -176,9 +176,12 @@ def test_headless_bake_then_refuses_to_overwrite(saved_blend, tmp_path):
     (("--object", "Nope"), "No object named"),
     (("--object", "Grad", "--resolution", "huge"), "--resolution"),
     (("--object", "Grad", "--method", "mc"), "explicit --resolution"),
+    (("--object", "OBJ", "--scheduler", "tcp://127.0.0.1:9"), "no Dask scheduler answers"),
+    (("--object", "OBJ", "--max-regions", "0"), "max-regions"),
 ])
 def test_headless_bad_input_exits_2_with_one_message(saved_blend, tmp_path, bad, message):
-    blend, _ = saved_blend
+    blend, name = saved_blend
+    bad = [name if a == "OBJ" else a for a in bad]
     proc = _cli("bake", blend, *bad, "--out", tmp_path / "o", cwd=tmp_path)
     assert proc.returncode == 2
     assert message in proc.stderr and "Traceback" not in proc.stderr
