@@ -25,6 +25,26 @@ def _affine_parts(form: Any):
     return None
 
 
+def _input_terms(ids: np.ndarray, coef: np.ndarray, u: Any, v: Any):
+    """([(axis, coefficient row, input form)] of the u and v symbols present in a form,
+    the summed |coefficients| of its other symbols)."""
+    is_input = np.zeros(len(ids), dtype=bool)
+    terms = []
+    for axis, x in enumerate((u, v)):
+        hit = np.flatnonzero(ids == x.ids[axis])
+        if len(hit):
+            is_input[hit[0]] = True
+            terms.append((axis, coef[hit[0]], x))
+    others = np.abs(coef[~is_input]).sum(axis=0) if (~is_input).any() else 0.0
+    return terms, others
+
+
+def _outward(c: np.ndarray, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """[c - rest, c + rest] rounded outward (half an ulp of each end, and past 0)."""
+    lo, hi = c - rest, c + rest
+    return lo - (np.abs(lo) * _HALF_ULP + 1e-300), hi + (np.abs(hi) * _HALF_ULP + 1e-300)
+
+
 def _input_coefs(form: Any, u: Any, v: Any, m: int) -> np.ndarray:
     """(m, 2) |coefficient| of the u and v input symbols in ``form`` (0 when absent)."""
     out = np.zeros((m, 2))
@@ -103,24 +123,14 @@ def linear_of_form(form: Any, u: Any, v: Any, m: int):
         return value.copy(), value.copy(), grad
     c, ids, coef, err = parts
     c = np.broadcast_to(c, (m,)).astype(np.float64, copy=True)
-    rest = np.broadcast_to(np.abs(err), (m,)).astype(np.float64, copy=True)
-    is_input = np.zeros(len(ids), dtype=bool)
+    terms, others = _input_terms(ids, coef, u, v)
+    rest = np.broadcast_to(np.abs(err), (m,)) + others
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for axis, x in enumerate((u, v)):
-            hit = np.flatnonzero(ids == x.ids[axis])
-            if not len(hit):
-                continue
-            is_input[hit[0]] = True
-            a = coef[hit[0]]
+        for axis, a, x in terms:
             r = np.abs(np.broadcast_to(x.coef[axis], (m,)))
             grad[:, axis] = np.where(r > 0, a / r, 0.0)
-            rest += np.where(r > 0, np.abs(a) * 2.0**-52, np.abs(a))
-        if (~is_input).any():
-            rest += np.abs(coef[~is_input]).sum(axis=0)
-        rest = rest * (1.0 + 2.0**-48) + 1e-300
-        lo, hi = c - rest, c + rest
-        lo = lo - (np.abs(lo) * _HALF_ULP + 1e-300)
-        hi = hi + (np.abs(hi) * _HALF_ULP + 1e-300)
+            rest = rest + np.where(r > 0, np.abs(a) * 2.0**-52, np.abs(a))
+        lo, hi = _outward(c, rest * (1.0 + 2.0**-48) + 1e-300)
     bad = ~(np.isfinite(lo) & np.isfinite(hi) & np.isfinite(grad).all(axis=1))
     lo[bad], hi[bad], grad[bad] = -np.inf, np.inf, 0.0
     return lo, hi, grad
@@ -152,16 +162,11 @@ def pair_mean(form: Any, u: Any, v: Any, blo: np.ndarray, bhi: np.ndarray,
         return blo, bhi
     c, ids, coef, err = parts
     g = np.broadcast_to(c, (m,)).astype(np.float64, copy=True)
-    rest = np.broadcast_to(np.abs(err), (m,)).astype(np.float64, copy=True)
+    terms, others = _input_terms(ids, coef, u, v)
+    rest = np.broadcast_to(np.abs(err), (m,)) + others
     mag = np.abs(g)
-    is_input = np.zeros(len(ids), dtype=bool)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for axis, x in enumerate((u, v)):
-            hit = np.flatnonzero(ids == x.ids[axis])
-            if not len(hit):
-                continue
-            is_input[hit[0]] = True
-            a = coef[hit[0]]
+        for axis, a, x in terms:
             r, xc = np.abs(x.coef[axis]), np.broadcast_to(x.c, (m,))
             mu = (cent[:, axis] - xc) / r
             xi = ((cent_err[:, axis] + 2 * _EPS * (np.abs(cent[:, axis]) + np.abs(xc))) / r
@@ -171,14 +176,9 @@ def pair_mean(form: Any, u: Any, v: Any, blo: np.ndarray, bhi: np.ndarray,
             mhi = np.where(good, np.minimum(mu + xi, 1.0), 1.0)
             mid, half = 0.5 * (mlo + mhi), 0.5 * (mhi - mlo) * (1 + 4 * _EPS) + 1e-300
             g += a * mid
-            rest += np.abs(a) * half
+            rest = rest + np.abs(a) * half
             mag += np.abs(a * mid)
-        if (~is_input).any():
-            rest += np.abs(coef[~is_input]).sum(axis=0)
-        rest = rest * (1.0 + 2.0**-48) + 8 * _EPS * mag + 1e-300
-        flo, fhi = g - rest, g + rest
-        flo = flo - (np.abs(flo) * _HALF_ULP + 1e-300)
-        fhi = fhi + (np.abs(fhi) * _HALF_ULP + 1e-300)
+        flo, fhi = _outward(g, rest * (1.0 + 2.0**-48) + 8 * _EPS * mag + 1e-300)
     ok = np.isfinite(flo) & np.isfinite(fhi)
     flo = np.where(ok, np.maximum(flo, blo), blo)
     fhi = np.where(ok, np.minimum(fhi, bhi), bhi)

@@ -10,44 +10,21 @@ import pytest
 
 from affine_bake.bake import bake_texture
 from affine_bake.bake.refine import LIMIT
-from affine_bake.shader_nodes import ir
-from affine_bake.shader_nodes.sampler import Sampler
-from affine_bake.shader_nodes.values import TARGET
-from affine_bake.tests.support.stability_util import plane_mesh
+from affine_bake.tests.support.stability_util import ir_math, ir_uv_graph, ir_value_sampler
 
 PERIOD = 8  # holes per UV unit: edges at multiples of 1/16
 
 
-def _math(g: ir.Graph, name: str, op: str, a, b=0.0) -> ir.Link:
-    g.add(ir.Node(name, "ShaderNodeMath", props={"operation": op, "use_clamp": False},
-                  inputs={"Value": a, "Value_001": b, "Value_002": 0.0},
-                  input_types=dict.fromkeys(("Value", "Value_001", "Value_002"), "VALUE"),
-                  output_types={"Value": "VALUE"}))
-    return ir.Link(name, "Value")
-
-
-def _lattice(offset: float = 0.0) -> Sampler:
+def _lattice(offset: float = 0.0):
     """A hole (value 1) where fract(PERIOD u + offset) and fract(PERIOD v + offset) both
     exceed 0.5, else 0.25."""
-    g = ir.Graph(material="lattice")
-    g.add(ir.Node("UV", "ShaderNodeUVMap", props={"uv_map": ""},
-                  output_types={"UV": "VECTOR"}))
-    g.add(ir.Node("XYZ", "ShaderNodeSeparateXYZ", inputs={"Vector": ir.Link("UV", "UV")},
-                  input_types={"Vector": "VECTOR"},
-                  output_types={"X": "VALUE", "Y": "VALUE", "Z": "VALUE"}))
-    holes = []
-    for axis in ("X", "Y"):
-        scaled = _math(g, f"{axis}s", "MULTIPLY_ADD", ir.Link("XYZ", axis), PERIOD)
-        g.nodes[f"{axis}s"].inputs["Value_002"] = offset
-        f = _math(g, f"{axis}f", "FRACT", scaled)
-        holes.append(_math(g, f"{axis}h", "GREATER_THAN", f, 0.5))
-    hole = _math(g, "hole", "MULTIPLY", *holes)
-    out = _math(g, "out", "MULTIPLY_ADD", hole, 0.75)
-    g.nodes["out"].inputs["Value_002"] = 0.25
-    g.add(ir.Node("T", TARGET, inputs={"Value": out}, input_types={"Value": "VALUE"},
-                  output_types={"Value": "VALUE"}))
-    g.target = ir.Link("T", "Value")
-    return Sampler.from_parts(g, plane_mesh())
+    g, u, v = ir_uv_graph("lattice")
+    holes = [ir_math(g, f"{k}h", "GREATER_THAN",
+                     ir_math(g, f"{k}f", "FRACT",
+                             ir_math(g, f"{k}s", "MULTIPLY_ADD", x, PERIOD, offset)), 0.5)
+             for k, x in (("X", u), ("Y", v))]
+    hole = ir_math(g, "hole", "MULTIPLY", *holes)
+    return ir_value_sampler(g, ir_math(g, "out", "MULTIPLY_ADD", hole, 0.75, 0.25))
 
 
 def _exact(res: int) -> np.ndarray:

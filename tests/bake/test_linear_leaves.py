@@ -10,37 +10,17 @@ import pytest
 
 from affine_bake.bake import bake_texture
 from affine_bake.bake.refine import LINEAR
-from affine_bake.shader_nodes import ir
-from affine_bake.shader_nodes.sampler import Sampler
-from affine_bake.shader_nodes.values import TARGET
-from affine_bake.tests.support.stability_util import plane_mesh
+from affine_bake.tests.support.stability_util import ir_math, ir_uv_graph, ir_value_sampler
 
 A, B = 5.0, 3.0  # radians across the UV square
 
 
-def _math(g: ir.Graph, name: str, op: str, a, b=0.0) -> ir.Link:
-    g.add(ir.Node(name, "ShaderNodeMath", props={"operation": op, "use_clamp": False},
-                  inputs={"Value": a, "Value_001": b, "Value_002": 0.0},
-                  input_types=dict.fromkeys(("Value", "Value_001", "Value_002"), "VALUE"),
-                  output_types={"Value": "VALUE"}))
-    return ir.Link(name, "Value")
-
-
-def _wave_sampler() -> Sampler:
+def _wave_sampler():
     """sin(A u) cos(B v) + 0.5 as an emission value."""
-    g = ir.Graph(material="linear")
-    g.add(ir.Node("UV", "ShaderNodeUVMap", props={"uv_map": ""},
-                  output_types={"UV": "VECTOR"}))
-    g.add(ir.Node("XYZ", "ShaderNodeSeparateXYZ", inputs={"Vector": ir.Link("UV", "UV")},
-                  input_types={"Vector": "VECTOR"},
-                  output_types={"X": "VALUE", "Y": "VALUE", "Z": "VALUE"}))
-    s = _math(g, "S", "SINE", _math(g, "Au", "MULTIPLY", ir.Link("XYZ", "X"), A))
-    c = _math(g, "C", "COSINE", _math(g, "Bv", "MULTIPLY", ir.Link("XYZ", "Y"), B))
-    out = _math(g, "Out", "ADD", _math(g, "SC", "MULTIPLY", s, c), 0.5)
-    g.add(ir.Node("T", TARGET, inputs={"Value": out}, input_types={"Value": "VALUE"},
-                  output_types={"Value": "VALUE"}))
-    g.target = ir.Link("T", "Value")
-    return Sampler.from_parts(g, plane_mesh())
+    g, u, v = ir_uv_graph("linear")
+    s = ir_math(g, "S", "SINE", ir_math(g, "Au", "MULTIPLY", u, A))
+    c = ir_math(g, "C", "COSINE", ir_math(g, "Bv", "MULTIPLY", v, B))
+    return ir_value_sampler(g, ir_math(g, "Out", "ADD", ir_math(g, "SC", "MULTIPLY", s, c), 0.5))
 
 
 def _exact_means(width: int, height: int) -> np.ndarray:

@@ -279,6 +279,44 @@ def plane_mesh(n: int = 1, size: float = 2.0, uv_scale: float = 1.0, uv_offset=(
         name="plane")
 
 
+def ir_math(g, name: str, op: str, a, b=0.0, c=0.0):
+    """Add a Math node `name` (operation `op`, inputs a, b, c: constants or ir.Links) to
+    IR graph `g`; returns the link to its Value."""
+    from affine_bake.shader_nodes import ir
+
+    g.add(ir.Node(name, "ShaderNodeMath", props={"operation": op, "use_clamp": False},
+                  inputs={"Value": a, "Value_001": b, "Value_002": c},
+                  input_types=dict.fromkeys(("Value", "Value_001", "Value_002"), "VALUE"),
+                  output_types={"Value": "VALUE"}))
+    return ir.Link(name, "Value")
+
+
+def ir_uv_graph(material: str):
+    """An IR graph holding UV -> Separate XYZ; returns (graph, link to X, link to Y)."""
+    from affine_bake.shader_nodes import ir
+
+    g = ir.Graph(material=material)
+    g.add(ir.Node("UV", "ShaderNodeUVMap", props={"uv_map": ""},
+                  output_types={"UV": "VECTOR"}))
+    g.add(ir.Node("XYZ", "ShaderNodeSeparateXYZ", inputs={"Vector": ir.Link("UV", "UV")},
+                  input_types={"Vector": "VECTOR"},
+                  output_types={"X": "VALUE", "Y": "VALUE", "Z": "VALUE"}))
+    return g, ir.Link("XYZ", "X"), ir.Link("XYZ", "Y")
+
+
+def ir_value_sampler(g, value):
+    """A bpy-free Sampler of IR graph `g` whose target is the float link `value`, on the
+    unit plane (plane_mesh)."""
+    from affine_bake.shader_nodes import ir
+    from affine_bake.shader_nodes.sampler import Sampler
+    from affine_bake.shader_nodes.values import TARGET
+
+    g.add(ir.Node("T", TARGET, inputs={"Value": value}, input_types={"Value": "VALUE"},
+                  output_types={"Value": "VALUE"}))
+    g.target = ir.Link("T", "Value")
+    return Sampler.from_parts(g, plane_mesh())
+
+
 def bounds_with(s, blo: np.ndarray, bhi: np.ndarray, ar) -> tuple[np.ndarray, np.ndarray, int]:
     """Sampler.bounds with a given arithmetic object (e.g. arithmetic("aa", symbol_cap=8)),
     all pairs in one chunk; also returns the largest symbol count of an output form."""
