@@ -323,8 +323,9 @@ def test_strong_tilt_bake_warns_and_certifies(scene, tmp_path):
     outcome = jobs.TextureBakeJob(request).run()
     assert outcome.error is None, outcome.error
     figures = outcome.stats["maps"]["normal"]
-    warning, = figures["warnings"]
+    warning, *limits = figures["warnings"]  # the tilt, then any limit that left texels over
     assert "NormalMapped" in warning and "Principled BSDF:Normal" in warning, warning
+    assert all("stayed over the tolerance" in w for w in limits), limits
     assert f"Warning: {warning}" in outcome.summary  # the panel and the CLI show it
     planes = read_exr(figures["files"]["texture"])
     ours = np.stack([planes["R"], planes["G"], planes["B"]], axis=-1).reshape(-1, 3)
