@@ -444,6 +444,8 @@ class Refiner:
         band_half = 0.5 * share[:, None] * (bhi - blo)
         first &= np.all(band_half < self.tolerance, axis=1)
         rows = np.flatnonzero(first)
+        if len(rows):  # an interior that varies beyond the tolerance cannot certify
+            rows = rows[self._flat_inside(lo[rows], hi[rows])]
         if not len(rows) or self.stats.area_samples + len(rows) > self.max_regions:
             return None
         tape = None if parent_tape is None else parent_tape.take(rows)
@@ -460,6 +462,18 @@ class Refiner:
             mhi = mhi + (4 * 2.0**-53) * (np.abs(mhi) + np.abs(bhi[rows])) + 1e-300
         good = np.all(0.5 * (mhi - mlo) <= self.tolerance, axis=1)
         return rows[good], mlo[good], mhi[good]
+
+    def _flat_inside(self, lo, hi) -> np.ndarray:
+        """(N,) bool: the target at the centre and the four corners of the inner box
+        spans at most twice the tolerance (5 point samples a box), a cheap sign that the
+        box's mean misses the tolerance only because of its boundary band."""
+        a, b = lo + BAND_INSET, hi - BAND_INSET
+        probes = np.concatenate([a, b, np.stack([a[:, 0], b[:, 1]], 1),
+                                 np.stack([b[:, 0], a[:, 1]], 1), 0.5 * (a + b)])
+        f = np.asarray(self.sampler.points(probes), dtype=np.float64).reshape(5, len(lo), -1)
+        self.stats.point_samples += 5 * len(lo)
+        spread = np.fmax.reduce(f, axis=0) - np.fmin.reduce(f, axis=0)  # NaN: off faces
+        return np.all(spread <= 2.0 * self.tolerance, axis=1)
 
     def _cover(self, lo, hi, probe) -> np.ndarray:
         """Corner-probe cover of the regions in ``probe`` (1 elsewhere)."""
