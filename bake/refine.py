@@ -431,12 +431,12 @@ class Refiner:
 
     def _band_means(self, lo, hi, level, blo, bhi, candidates, parent_tape):
         """Boxes the size of a texel whose mean missed the tolerance, bounded again as the
-        mean
-        over the box less a boundary band BAND_INSET wide: a jump lying on the box's
+        mean over the box less a boundary band BAND_INSET wide: a jump lying on the box's
         edge (a UV-aligned checker, lattice or brick at a power-of-two scale) has no
         area, and the band's share s of the box times the box's own bound is all it
-        adds: mean in (1 - s) [inner mean] + s [blo, bhi]. Returns (rows, lo, hi) of the
-        boxes now within the tolerance, or None."""
+        adds: mean in (1 - s) [inner mean] + s [blo, bhi]. Only boxes on faces (corner
+        probes), where s is the band's share of what is covered. Returns (rows, lo, hi)
+        of the boxes now within the tolerance, or None."""
         first = candidates & np.all(level == np.asarray(self.texel_level), axis=1)
         size = hi - lo
         share = 1.0 - np.prod(1.0 - 2.0 * BAND_INSET / size, axis=1)
@@ -445,6 +445,8 @@ class Refiner:
         first &= np.all(band_half < self.tolerance, axis=1)
         rows = np.flatnonzero(first)
         if len(rows):  # an interior that varies beyond the tolerance cannot certify
+            rows = rows[corner_cover(self.sampler, lo[rows], hi[rows]) == 1.0]
+        if len(rows):
             rows = rows[self._flat_inside(lo[rows], hi[rows])]
         if not len(rows) or self.stats.area_samples + len(rows) > self.max_regions:
             return None
