@@ -197,7 +197,7 @@ class BakeJob(SlicedJob):
         kw = dict(tolerance=s.tolerance, method=s.method, max_level=max_level,
                   start_level=s.start_level, texel_scale=scale, chunk=s.chunk,
                   max_regions=s.max_regions, detect_edges=not auto, edge_level=edge_level,
-                  simplify=s.simplify, linear=s.linear and not auto,
+                  simplify=s.simplify, linear=s.linear, linear_share=0.5 if auto else 1.0,
                   texel_level=None if auto else _texel_level(_size(s.resolution)))
         share = REFINE_SHARE * (0.8 if auto else 1.0)
         leaves, stats = yield from self._refinement(kw, None, 0.0, share, "refining")
@@ -206,8 +206,8 @@ class BakeJob(SlicedJob):
         extra.update(max_level=max_level, edge_level=edge_level, levels=stats.levels,
                      axis_weights=caps.axis_weights, simplify=s.simplify and caps.tape)
         if auto:
-            extra["detail"] = detail_report(leaves)
-            self._auto_n = auto_resolution(leaves, s.auto_cap, s.auto_floor)
+            extra["detail"] = detail_report(leaves, tolerance=s.tolerance)
+            self._auto_n = auto_resolution(leaves, s.auto_cap, s.auto_floor, s.tolerance)
             leaves = yield from self._refine_edges(leaves, counters, share, extra)
         counters.update(leaves=len(leaves),
                         max_depth_reached=int(leaves.level.max()) if len(leaves) else 0)
@@ -310,7 +310,7 @@ class BakeJob(SlicedJob):
         extra["auto"] = {"rule": "coarsest power of two whose texels nest in resolved "
                                  "leaves, except within a texel of an unresolved leaf",
                          "cap": s.auto_cap, "floor": s.auto_floor, "chosen": n,
-                         "finer_area_share": finer_area_share(leaves, n)}
+                         "finer_area_share": finer_area_share(leaves, n, s.tolerance)}
         return n, n
 
     def _mc_size(self) -> tuple[int, int]:

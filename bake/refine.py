@@ -289,7 +289,9 @@ class Refiner:
     from which a box lies inside one texel (power-of-two sizes); such boxes converge
     when the bound on their mean is within tolerance (when the sampler gives it).
     ``linear``: boxes also converge when the rest beside their linear part is within
-    tolerance (LINEAR leaves; only when texels, not points, are what is certified).
+    ``linear_share`` of the tolerance (LINEAR leaves: every texel they cover is certified
+    from their linear part; a share below 1 leaves room for that part's change across a
+    texel, which `texels.size_levels` turns into the size the leaf needs).
     ``uses_axis_weights``, ``uses_tapes``, ``uses_means``: which of the sampler's
     capabilities this refinement uses. ``leaf_order()`` gives each leaf's place in the
     order this refiner emits them, the same whatever subset of the roots it refines (with
@@ -312,6 +314,7 @@ class Refiner:
     simplify: bool = True  # pass each region's tape to its children (when supported)
     texel_level: tuple[int, int] | None = None
     linear: bool = False
+    linear_share: float = 1.0  # the share of the tolerance a LINEAR leaf's rest may take
     root_ids: np.ndarray | None = None  # (R,) the roots' indices in the order key (arange)
     stats: RefineStats = field(default_factory=RefineStats)
 
@@ -406,7 +409,7 @@ class Refiner:
         if lin is not None:  # the rest beside the linear part certifies every texel's mean
             llo, lhi, lgrad = lin
             lhalf = 0.5 * (lhi - llo)
-            by_linear = ~empty & ~ok & (lhalf <= self.tolerance).all(axis=1)
+            by_linear = ~empty & ~ok & (lhalf <= self.linear_share * self.tolerance).all(axis=1)
             blo, bhi = (np.where(by_linear[:, None], a, b) for a, b in ((llo, blo), (lhi, bhi)))
             grad[by_linear] = lgrad[by_linear]
             half = np.where(by_linear[:, None], lhalf, half)

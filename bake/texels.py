@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .refine import BUDGET, CONVERGED, EDGE, FORCED, LIMIT, Leaves
+from .refine import BUDGET, CONVERGED, EDGE, FORCED, LIMIT, LINEAR, Leaves
 
 COVERED_MIN = 1e-9  # coverage below this counts as no coverage (float noise)
 
@@ -208,7 +208,28 @@ def resolved_leaves(leaves: Leaves) -> np.ndarray:
     return ((f & CONVERGED) != 0) & ((f & (EDGE | LIMIT | BUDGET | FORCED)) == 0)
 
 
-def auto_resolution(leaves: Leaves, cap: int = 4096, floor: int = 16) -> int:
+def size_levels(leaves: Leaves, tolerance: float | None = None) -> np.ndarray:
+    """(L,) the level whose texels each leaf needs to reproduce the shader pointwise: its
+    own level (its texels nest in it), and for a LINEAR leaf (with ``tolerance``) at least
+    the level at which its rest plus its linear part's change over half a texel stays
+    within the tolerance (n >= (|g_u| + |g_v|) / 2 / (tolerance - rest), per channel;
+    inf where none does)."""
+    level = leaves.level.max(axis=1).astype(np.float64)
+    linear = (leaves.flags & LINEAR) != 0
+    if tolerance is None or not linear.any():
+        return level
+    rest = 0.5 * (leaves.hi[linear] - leaves.lo[linear])
+    slope = np.abs(leaves.grad[linear]).sum(axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        need = np.where(rest < tolerance, 0.5 * slope / (tolerance - rest), np.inf)
+    need = need.max(axis=1)
+    slope_level = np.where(need > 1.0, np.ceil(np.log2(np.maximum(need, 1.0))), 0.0)
+    level[linear] = np.maximum(level[linear], slope_level)
+    return level
+
+
+def auto_resolution(leaves: Leaves, cap: int = 4096, floor: int = 16,
+                    tolerance: float | None = None) -> int:
     """The coarsest power-of-two size whose texels nest inside resolved leaves, except
     beside unresolved ones.
 
@@ -219,10 +240,11 @@ def auto_resolution(leaves: Leaves, cap: int = 4096, floor: int = 16) -> int:
     the slivers that converge beside them, ever finer while the jump is chased
     down: a texel within one texel of an unresolved leaf cannot reproduce the
     shader pointwise at any size (its mean is certified like any other; the share
-    is `finer_area_share`). Clamped to [floor, cap].
+    is `finer_area_share`). A LINEAR leaf needs the size of `size_levels`. Clamped to
+    [floor, cap].
     """
     resolved = resolved_leaves(leaves)
-    level = leaves.level.max(axis=1)
+    level = size_levels(leaves, tolerance)
     n = int(floor)
     while n < cap:
         fine = resolved & (2.0**level > n)
@@ -248,15 +270,15 @@ def _beside_unresolved(leaves: Leaves, unresolved: np.ndarray, fine: np.ndarray,
     return marked[ix[:, 1], ix[:, 0]]
 
 
-def finer_area_share(leaves: Leaves, n: int) -> float:
-    """Share of the resolved UV area in leaves smaller than an n × n texel."""
+def finer_area_share(leaves: Leaves, n: int, tolerance: float | None = None) -> float:
+    """Share of the resolved UV area in leaves that need finer texels than n × n."""
     mask = resolved_leaves(leaves)
     area = leaves.area[mask]
-    finer = 2.0 ** leaves.level[mask].max(axis=1) > n
+    finer = 2.0 ** size_levels(leaves, tolerance)[mask] > n
     return float(area[finer].sum() / area.sum()) if area.size else 0.0
 
 
-def detail_report(leaves: Leaves, tiles: int = 8) -> dict:
+def detail_report(leaves: Leaves, tiles: int = 8, tolerance: float | None = None) -> dict:
     """Per-tile resolution each UV tile alone would need, and unresolved areas.
 
     ``resolution[j][i]`` is for tile (row j from v = 0, column i); 0 where the
@@ -266,7 +288,7 @@ def detail_report(leaves: Leaves, tiles: int = 8) -> dict:
     centre = 0.5 * (leaves.box_lo + leaves.box_hi)
     tile = np.clip((centre * tiles).astype(int), 0, tiles - 1)
     need = np.zeros((tiles, tiles), dtype=np.int64)
-    lvl = leaves.level.max(axis=1).astype(np.int64)
+    lvl = np.minimum(size_levels(leaves, tolerance), 62).astype(np.int64)
     np.maximum.at(need, (tile[mask, 1], tile[mask, 0]), 2 ** lvl[mask])
     area = leaves.area
     total = max(float(area.sum()), 1e-300)

@@ -59,3 +59,25 @@ def test_linear_leaves_need_fewer_regions_for_the_same_certificate():
         assert np.all(r.lo[..., 0] <= exact) and np.all(exact <= r.hi[..., 0])
         assert np.nanmax(r.error) <= 1 / 256 * (1 + 1e-9)
     assert np.abs(on.value - off.value).max() < 2 / 256
+
+
+def test_auto_resolution_from_linear_leaves_reproduces_the_shader_pointwise():
+    """With --resolution auto a LINEAR leaf's rest takes at most half the tolerance and its
+    linear part's change across half a texel the other half: the chosen size reproduces
+    sin(5u) cos(3v) + 0.5 within the tolerance at every point (dense samples), with far
+    fewer regions than the same auto bake without LINEAR leaves."""
+    sampler = _wave_sampler()
+    tol = 1 / 32
+    on = bake_texture(sampler, "auto", tolerance=tol, margin=0)
+    off = bake_texture(sampler, "auto", tolerance=tol, margin=0, linear=False)
+    n = on.resolution[0]
+    assert 16 <= n <= off.resolution[0]
+    assert on.stats["area_samples"] < 0.5 * off.stats["area_samples"]
+    k = 8  # samples per texel edge
+    t = (np.arange(n * k) + 0.5) / (n * k)
+    uu, vv = np.meshgrid(t, t)
+    dense = (np.sin(A * uu) * np.cos(B * vv) + 0.5).reshape(n, k, n, k)
+    value = on.value[..., 0][:, None, :, None]
+    assert np.abs(dense - value).max() <= tol
+    assert np.all(on.lo[..., 0] <= _exact_means(n, n)) and np.all(
+        _exact_means(n, n) <= on.hi[..., 0])
