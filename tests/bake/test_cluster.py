@@ -50,3 +50,16 @@ def test_missing_distributed_is_one_clear_message(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import fails as if absent
     with pytest.raises(ClusterError, match="pip install distributed"):
         bake_texture(_wave_sampler(), 16, margin=0, scheduler="tcp://127.0.0.1:8786")
+
+
+def test_an_error_on_a_cluster_worker_ends_the_bake_with_it(cluster):
+    """A sampler that raises over u >= 0.5 (tests/support/failing.py): the worker's
+    exception reaches the baking process, as it does in one process."""
+    from affine_bake.tests.support.failing import FAILURE_TEXT, FailingSampler
+
+    base = _wave_sampler()
+    sampler = FailingSampler(base.graph, base.data, "emit")
+    with pytest.raises(RuntimeError, match=FAILURE_TEXT):
+        bake_texture(sampler, 32, tolerance=1 / 32, margin=0, scheduler=cluster)
+    with pytest.raises(RuntimeError, match=FAILURE_TEXT):
+        bake_texture(sampler, 32, tolerance=1 / 32, margin=0)
