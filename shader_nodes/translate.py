@@ -505,10 +505,13 @@ def extract_mesh(obj: Any, material: Any, uv_map: str | None = None) -> mesh.Mes
             ob_eval.to_mesh_clear()
     ob_eval, me = _evaluated_positions(obj, without_deform=False)
     try:
-        data = _mesh_data(obj, ob_eval, me, material, uv_map)
+        data, all_tris = _mesh_data(obj, ob_eval, me, material, uv_map)
     finally:
         ob_eval.to_mesh_clear()
         bpy.context.evaluated_depsgraph_get()  # re-evaluate with the user's settings
+    # after the evaluated mesh is gone: the triangle copy is a new datablock
+    data.tangents = _tangents(data.co, *all_tris, data.loop_vert, data.corner_normal,
+                              data.uvs)
     if orco is not None and orco.shape == data.co.shape:
         data.orco = orco
     return data
@@ -530,23 +533,22 @@ def _mesh_data(obj: Any, ob_eval: Any, me: Any, material: Any, uv_map: str | Non
                              f"{[u.name for u in me.uv_layers]}")
     me.calc_loop_triangles()
     nt = len(me.loop_triangles)
-    loops = _foreach(me.loop_triangles, "loops", nt, 3, np.int64)
+    all_loops = _foreach(me.loop_triangles, "loops", nt, 3, np.int64)
     mat_index = _foreach(me.loop_triangles, "material_index", nt, 1, np.int64)
-    smooth = _foreach(me.loop_triangles, "use_smooth", nt, 1, bool)
+    all_smooth = _foreach(me.loop_triangles, "use_smooth", nt, 1, bool)
     slots = material_slots_of(ob_eval, material) or material_slots_of(obj, material)
     keep = np.isin(mat_index, slots) if slots else np.ones(nt, dtype=bool)
-    loops, smooth = loops[keep], smooth[keep]
     nl, nv = len(me.loops), len(me.vertices)
     loop_vert = _foreach(me.loops, "vertex_index", nl, 1, np.int64)
     co = _foreach(me.vertices, "co", nv, 3)
     uvs = {u.name: _foreach(u.uv, "vector", nl, 2) for u in me.uv_layers}
     corner_n = _foreach(me.corner_normals, "vector", nl, 3)
-    colors = _color_attributes(me, loop_vert, nl, bpy.app.version)
     render = next((u.name for u in me.uv_layers if u.active_render), layer.name)
-    return mesh.MeshData(
-        tri_loops=loops, smooth=smooth, loop_vert=loop_vert, co=co, corner_normal=corner_n,
-        uvs=uvs, colors=colors, bake_uv=layer.name, render_uv=render,
-        tangents=_tangents(me, {u.name for u in me.uv_layers}, nl),
+    data = mesh.MeshData(
+        tri_loops=all_loops[keep], smooth=all_smooth[keep], loop_vert=loop_vert, co=co,
+        corner_normal=corner_n, uvs=uvs, colors=_color_attributes(me, loop_vert, nl,
+                                                                  bpy.app.version),
+        bake_uv=layer.name, render_uv=render,
         bake_tangents=_mesh_tangents(me, {layer.name}, nl).get(layer.name),
         default_color=me.color_attributes.default_color_name or "",
         matrix_world=np.array(ob_eval.matrix_world, dtype=np.float64),
@@ -555,30 +557,27 @@ def _mesh_data(obj: Any, ob_eval: Any, me: Any, material: Any, uv_map: str | Non
         object_info=_object_info(obj, material), name=obj.name,
         bake_differential=bake_differential(bpy.app.version),
         packed_normals=tuple(bpy.app.version) >= PACKED_NORMALS)
+    return data, (all_loops, all_smooth)
 
 
-def _tangents(me: Any, uv_names: set[str], nl: int) -> dict[str, np.ndarray]:
+def _tangents(co: np.ndarray, tri: np.ndarray, smooth: np.ndarray, loop_vert: np.ndarray,
+              corner_n: np.ndarray, uvs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """MikkTSpace tangents per corner as Cycles shades with them (Normal Map, Tangent),
-    {uv map: (L, 4) xyz + bitangent sign}. Cycles runs MikkTSpace over the loop triangles,
-    where Mesh.calc_tangents hands it quads, so they come from a triangle copy of the mesh
-    with the same corner normals."""
-    if not uv_names:
+    {uv map: (L, 4) xyz + bitangent sign}. Cycles runs MikkTSpace over the loop triangles
+    `tri` (T, 3), where Mesh.calc_tangents hands it quads, so they come from a triangle
+    copy of the mesh with the same corner normals, built from the arrays alone."""
+    if not uvs:
         return {}
-    nt = len(me.loop_triangles)
-    tri = _foreach(me.loop_triangles, "loops", nt, 3, np.int64)
-    loop_vert = _foreach(me.loops, "vertex_index", nl, 1, np.int64)
-    corner_n = _foreach(me.corner_normals, "vector", nl, 3)
+    nt, nl = len(tri), len(loop_vert)
     tmp = bpy.data.meshes.new("affine_bake_tangents")
     try:
-        tmp.from_pydata(_foreach(me.vertices, "co", len(me.vertices), 3).tolist(), [],
-                        loop_vert[tri].tolist())
-        tmp.polygons.foreach_set("use_smooth",
-                                 _foreach(me.loop_triangles, "use_smooth", nt, 1, bool))
+        tmp.from_pydata(co.tolist(), [], loop_vert[tri].tolist())
+        tmp.polygons.foreach_set("use_smooth", smooth)
         tmp.normals_split_custom_set(corner_n[tri].reshape(-1, 3).tolist())
-        for name in uv_names:
-            uv = _foreach(me.uv_layers[name].uv, "vector", nl, 2)[tri]
-            tmp.uv_layers.new(name=name).uv.foreach_set("vector", uv.astype(np.float32).ravel())
-        per_corner = _mesh_tangents(tmp, uv_names, 3 * nt)
+        for name, uv in uvs.items():
+            flat = uv[tri].astype(np.float32).ravel()
+            tmp.uv_layers.new(name=name).uv.foreach_set("vector", flat)
+        per_corner = _mesh_tangents(tmp, set(uvs), 3 * nt)
     finally:
         bpy.data.meshes.remove(tmp)
     out = {}
