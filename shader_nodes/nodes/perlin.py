@@ -102,11 +102,21 @@ def _offset(cell: list[np.ndarray], off: tuple[int, ...]) -> list[np.ndarray]:
     return [c + o for c, o in zip(cell, off, strict=True)]
 
 
+# gradient_coefficients of every hash value its low bits can select: (values, d) float32
+_GRAD_BITS = {1: 15, 2: 7, 3: 15, 4: 31}
+GRADIENT_TABLE = {d: np.ascontiguousarray(gradient_coefficients(np.arange(bits + 1), d).T)
+                  for d, bits in _GRAD_BITS.items()}
+
+
 def cell_gradients(cell: list[np.ndarray]) -> np.ndarray:
-    """Gradient coefficients of the 2^d corners of each region's cell: (2^d, d, N)."""
+    """Gradient coefficients of the 2^d corners of each region's cell: (2^d, d, N); one
+    hash over all corners and a lookup in GRADIENT_TABLE."""
     dims = len(cell)
-    out = [gradient_coefficients(_corner_hash(_offset(cell, off)), dims) for off in _corners(dims)]
-    return np.stack(out)
+    n = cell[0].shape[0]
+    corners = np.array(_corners(dims), dtype=np.int64)  # (C, d)
+    points = [(c[None, :] + corners[:, i, None]).ravel() for i, c in enumerate(cell)]
+    h = _corner_hash(points) & _GRAD_BITS[dims]
+    return GRADIENT_TABLE[dims][h.astype(np.intp)].reshape(len(corners), n, dims).transpose(0, 2, 1)
 
 
 # --------------------------------------------------------------------------- point (float32)
@@ -461,10 +471,13 @@ def _contract_tree(sources: list, requests: list, ulo: np.ndarray, uhi: np.ndarr
     return mid[sel, 0], rad[sel, 0]
 
 
-def cell_taylor_lin(grads: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple:
+def cell_taylor_lin(grads: np.ndarray, a: np.ndarray, b: np.ndarray,
+                    const: np.ndarray | None = None) -> tuple:
     """Taylor form of the raw cell polynomial over boxes [a, b] with fade linearised.
 
-    grads: (2^d, d, N) gradient coefficients; a, b: (d, N), 0 <= a <= b <= 1. Returns
+    grads: (2^d, d, N) gradient coefficients; a, b: (d, N), 0 <= a <= b <= 1; const:
+    (2^d, N) added to each corner's linear function (an axis folded away by
+    `fold_flat_axes`), or None. Returns
     (m, v, g, qlo, qhi, wlo, whi): the box centre m (d, N), the value v (N,) and gradient
     g (d, N) there of R below (not of the noise itself), [qlo, qhi] containing
     noise(f) - v - g . (f - m) and [wlo, whi] containing noise(f) - v for every f in the
@@ -488,6 +501,8 @@ def cell_taylor_lin(grads: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple:
     alpha, beta, delta = fade_linearisation(a, b)
     offs = np.array(_corners(dims), dtype=np.float64)  # (C, d)
     lm = np.einsum("cin,cin->cn", g64, m[None] - offs[:, :, None])  # L_c(m)
+    if const is not None:
+        lm += const
     lr = np.einsum("cin,in->cn", np.abs(g64), h)  # radius of L_c over the box
     shp = (2,) * dims + (n,)
     gt = np.ascontiguousarray(g64.transpose(1, 0, 2))  # (d, C, N)
@@ -571,17 +586,72 @@ def _split_pieces_axes(a: np.ndarray, b: np.ndarray, counts: tuple) -> tuple:
     return pa.reshape(dims, -1), pb.reshape(dims, -1)
 
 
+# Axes narrower than this (in cells) on every piece of a Taylor batch are folded away.
+FLAT_WIDTH = 4e-3
+# Per dimension: max over corners of sum_i |g_ci| and of |g_ci| (Cycles' gradients)
+GRAD_SUM = {1: 8.0, 2: 3.0, 3: 2.0, 4: 3.0}
+GRAD_MAX = {1: 8.0, 2: 2.0, 3: 1.0, 4: 1.0}
+
+
+def fold_flat_axes(grads: np.ndarray, a: np.ndarray, b: np.ndarray, flat: np.ndarray) -> tuple:
+    """The cell polynomial with the axes in `flat` (d,) bool fixed at their centre: a
+    noise of fewer dims whose corner functions have constants, and what fixing costs.
+
+    At f_z = t the z-lerp of corners c0 (offset 0 on z) and c1 (offset 1) is the corner
+    function (1 - u) L_c0 + u L_c1, u = fade(t): gradient (1 - u) g_c0 + u g_c1 on the
+    other axes, constant (1 - u) (k_c0 + g_c0z t) + u (k_c1 + g_c1z (t - 1)). Moving f_z
+    over [a_z, b_z] changes the noise by at most h_z |dN/df_z|, and |dN/df_z| <=
+    max fade' |L_c1 - L_c0| + |g_cz| <= max fade' 2 GRAD_SUM + GRAD_MAX (|L_c| <= sum_i
+    |g_ci| in a cell). So a 3D noise over a plane's UVs costs a 2D one. Returns
+    (grads', const, err): (2^(d-k), d-k, N), (2^(d-k), N) and (N,)."""
+    dims, n = a.shape
+    g = grads.astype(np.float64)
+    m, h = 0.5 * (a + b), 0.5 * (b - a)
+    axes = np.flatnonzero(flat)
+    peak = _fade_d1(np.clip(0.5, a[axes], b[axes]))  # max fade' over [a_z, b_z]
+    err = (h[axes] * (2.0 * GRAD_SUM[dims] * peak + GRAD_MAX[dims])).sum(axis=0)
+    const = np.zeros((1 << dims, n))
+    for z in axes[::-1]:
+        left = g.shape[0].bit_length() - 1  # axes still in the corner index
+        pos = left - 1 - int(z)  # corner index c = sum bit_i 2^i, C order: highest bit first
+        gg = g.reshape((2,) * left + g.shape[1:])
+        cc = const.reshape((2,) * left + (n,))
+        lo_, hi_ = (slice(None),) * pos + (0,), (slice(None),) * pos + (1,)
+        g0, g1, k0, k1 = gg[lo_], gg[hi_], cc[lo_], cc[hi_]
+        t = m[z]
+        u = _fade(t)
+        const = ((1.0 - u) * (k0 + g0[..., z, :] * t) + u * (k1 + g1[..., z, :] * (t - 1.0)))
+        g = (1.0 - u) * g0 + u * g1
+        const = const.reshape(-1, n)
+        g = g.reshape((-1,) + g.shape[-2:])
+    return g[:, ~flat], const, err
+
+
 def _taylor_batch(grads: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple:
-    """`cell_taylor_lin` in chunks of TAYLOR_CHUNK: (m, v, g, rq), rq = (qlo, qhi, wlo, whi)."""
+    """`cell_taylor_lin` in chunks of TAYLOR_CHUNK: (m, v, g, rq), rq = (qlo, qhi, wlo, whi).
+    Axes narrower than FLAT_WIDTH on every piece of a chunk are folded away first
+    (`fold_flat_axes`, its error added to the ranges): their gradient is 0."""
     dims, npiece = a.shape
-    m = np.empty((dims, npiece))
+    m = 0.5 * (a + b)
     v = np.empty(npiece)
-    g = np.empty((dims, npiece))
+    g = np.zeros((dims, npiece))
     rq = np.empty((4, npiece))
     for s0 in range(0, npiece, TAYLOR_CHUNK):
         sl = slice(s0, s0 + TAYLOR_CHUNK)
-        m[:, sl], v[sl], g[:, sl], rq[0, sl], rq[1, sl], rq[2, sl], rq[3, sl] = cell_taylor_lin(
-            grads[:, :, sl], a[:, sl], b[:, sl])
+        ca, cb, cg = a[:, sl], b[:, sl], grads[:, :, sl]
+        flat = np.all(cb - ca <= FLAT_WIDTH, axis=1)
+        flat[np.argmin(flat)] = False  # keep one axis
+        const = err = None
+        if flat.any():
+            cg, const, err = fold_flat_axes(cg, ca, cb, flat)
+            ca, cb = ca[~flat], cb[~flat]
+        live = np.flatnonzero(~flat)
+        cm, v[sl], cgrad, *ranges = cell_taylor_lin(cg, ca, cb, const)
+        m[live, sl], g[live, sl] = cm, cgrad
+        rq[:, sl] = ranges
+        if err is not None:
+            rq[0::2, sl] -= err
+            rq[1::2, sl] += err
     return m, v, g, rq
 
 

@@ -270,3 +270,55 @@ def test_cell_taylor_lin_encloses_cell_polynomial(dims, width):
         # delta is not exactly quadratic in the width (fade'' varies): 0.2502 at most
         assert np.all(qhi2 - qlo2 <= 0.26 * (qhi - qlo) + 1e-12)
         assert np.median((qhi2 - qlo2) / (qhi - qlo)) <= 0.25
+
+
+FLAT_CASES = [(2, (1,)), (3, (2,)), (3, (0, 2)), (4, (3,)), (4, (2, 3)), (4, (0, 1, 3))]
+
+
+@pytest.mark.parametrize("dims,flat", FLAT_CASES)
+@pytest.mark.parametrize("flat_width", [0.0, 1e-5, 2e-3])
+def test_taylor_batch_folds_flat_axes_soundly(dims, flat, flat_width):
+    """Axes of (near) zero width are folded away (`fold_flat_axes`): the batch's ranges
+    still enclose the cell polynomial on dense samples, corners included; on exactly flat
+    axes v and the live gradient equal the unfolded kernel's and no range is wider."""
+    rng = np.random.default_rng(dims * 11 + len(flat) + int(flat_width * 1e5))
+    n = 400
+    cells = rng.integers(-1000, 1000, (dims, n))
+    grads = perlin.cell_gradients(list(cells))
+    a = rng.uniform(0.0, 0.8, (dims, n))
+    b = a + rng.uniform(0.0, 0.2, (dims, n))
+    axes = list(flat)
+    b[axes] = a[axes] + flat_width
+    m, v, g, rq = perlin._taylor_batch(grads, a, b)
+    live = [i for i in range(dims) if i not in flat]
+    assert np.all(g[axes] == 0.0)
+    if flat_width == 0.0:
+        fm, fv, fg, *full = perlin.cell_taylor_lin(grads, a, b)
+        assert np.allclose(v, fv, rtol=0, atol=1e-12)
+        assert np.allclose(g[live], fg[live], rtol=0, atol=1e-12)
+        assert np.all(rq[0] >= full[0] - 1e-12) and np.all(rq[1] <= full[1] + 1e-12)
+    corners = np.array(list(itertools.product((0.0, 1.0), repeat=dims))).T
+    t = rng.uniform(0.0, 1.0, (300, dims, n))
+    t[: corners.shape[1]] = corners.T[:, :, None]
+    for k in range(t.shape[0]):
+        f = a + t[k] * (b - a)
+        val = perlin.cell_value(grads, f)
+        res = val - v - (g * (f - m)).sum(axis=0)
+        assert np.all(res >= rq[0] - 1e-12) and np.all(res <= rq[1] + 1e-12)
+        assert np.all(val - v >= rq[2] - 1e-12) and np.all(val - v <= rq[3] + 1e-12)
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("dims,flat", FLAT_CASES)
+def test_snoise_bounds_with_constant_coordinates_contain_samples(method, dims, flat):
+    """A noise whose coordinate is constant over every box (a plane's z, a constant W):
+    float32 samples stay inside the bounds, which stay tight within a cell."""
+    rng = np.random.default_rng(dims * 5 + len(flat))
+    n = 300
+    lo = rng.uniform(-40.0, 40.0, (n, dims))
+    hi = lo + rng.uniform(0.01, 0.6, (n, dims))
+    hi[:, list(flat)] = lo[:, list(flat)]
+    bad, widths, spans = _check(method, lo, hi, samples=400)
+    assert bad == 0
+    if method != "ia":
+        assert np.median(spans / widths) > 0.6
