@@ -11,7 +11,8 @@ radius less its input symbols' part, i.e. what no split into texels can remove) 
 sampled rest (max |value - the form's own linear part| over the lattice). Ratios are
 medians over boxes with a sampled width above 1e-9. The table per node family (node type)
 takes, over that family's outputs, the median of the per-output medians; ``--nodes`` also
-prints every output. Writes OUT/width.json (default docs/data).
+prints every output. Then one Perlin octave alone over boxes of 0.04-1.25 cells. Writes
+OUT/width.json (default docs/data).
 """
 
 from __future__ import annotations
@@ -118,6 +119,36 @@ def measure(sampler, boxes: int, size: float, grid: int, seed: int) -> dict:
     return rows
 
 
+def perlin_rest(widths: list[float], boxes: int, grid: int, seed: int) -> list[dict]:
+    """One octave alone: 3D snoise (third coordinate constant) over boxes of edge w cells,
+    its AA hull and rest against the sampled range and rest, medians over the boxes."""
+    from affine_bake.shader_nodes.nodes import perlin
+
+    rng = np.random.default_rng(seed)
+    aa, par = arithmetic("aa"), arithmetic("point")
+    out = []
+    for w in widths:
+        lo = rng.uniform(0.0, 50.0, size=(boxes, 2))
+        hi = lo + w
+        u, v = aa.inputs(lo, hi)
+        form = perlin.snoise(aa, [u, v, aa.const(0.37, boxes)])
+        flo, fhi = aa.bounds(form)
+        pts = _lattice(lo, hi, grid)
+        flat = pts.reshape(-1, 2)
+        vals = perlin.snoise(par, [flat[:, 0], flat[:, 1], np.full(len(flat), 0.37)])
+        vals = np.asarray(vals, dtype=np.float64).reshape(boxes, -1)
+        eps = (pts - 0.5 * (lo + hi)[:, None, :]) / (0.5 * w)
+        lin = form.c[:, None] + sum(form.coef[form.ids == x.ids[i]][0][:, None] * eps[:, :, i]
+                                    for i, x in enumerate((u, v)))
+        srest = np.abs(vals - lin).max(axis=1)
+        rest = _rest(form, np.concatenate([u.ids, v.ids]))
+        out.append({"cells": w, "aa_over_sampled": float(np.median(
+            (fhi - flo) / (vals.max(axis=1) - vals.min(axis=1)))),
+            "aa_rest": float(np.median(rest)), "sampled_rest": float(np.median(srest)),
+            "rest_over_sampled": float(np.median(rest / srest))})
+    return out
+
+
 def _median_ratio(a: np.ndarray, b: np.ndarray, ok: np.ndarray) -> float | None:
     ok = ok & np.isfinite(a) & np.isfinite(b) & (b > 0)
     return float(np.median(a[ok] / b[ok])) if ok.any() else None
@@ -183,6 +214,11 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"    {out:40s} {_fmt(p['aa_over_ia']):>6} {_fmt(p['aa_over_sampled']):>8}"
                       f" {_fmt(p['ia_over_sampled']):>8} {_fmt(p['rest_over_sampled']):>8}"
                       f"  rest {_fmt(p['aa_rest'])} vs {_fmt(p['sampled_rest'])}")
+    result["perlin"] = perlin_rest([0.04, 0.08, 0.16, 0.31, 0.63, 1.25], args.boxes,
+                                   args.grid, args.seed)
+    print("\none octave: cells per box edge, AA/sampled, rest AA/sampled")
+    for r in result["perlin"]:
+        print(f"  {r['cells']:5.2f} {r['aa_over_sampled']:6.2f} {r['rest_over_sampled']:6.2f}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write(out / "width.json", result)

@@ -388,6 +388,37 @@ def linear_md(res: dict) -> str:
     return _table(head, rows) + note
 
 
+# families that only pass their input's form through (coordinates, conversions)
+_WIDTH_SKIP = ("ShaderNodeTexCoord", "ShaderNodeSeparateXYZ", "ShaderNodeMapping",
+               "affine_bake.Convert")
+
+
+def _family(t: str) -> str:
+    return "output" if t == "affine_bake.Target" else t.removeprefix("ShaderNode")
+
+
+def width_md(res: dict) -> str:
+    """bench/bench_width.py: AA, IA and sampled widths per node family at texel scale."""
+    head = ["material", "node family (outputs)", "AA / IA", "AA / sampled", "IA / sampled",
+            "AA rest / sampled rest"]
+    rows = []
+    for name, m in res["materials"].items():
+        for t, f in m["families"].items():
+            if t in _WIDTH_SKIP:
+                continue
+            rows.append([name, f"{_family(t)} ({f['outputs']})", _g(f["aa_over_ia"], "{:.2f}"),
+                         _g(f["aa_over_sampled"], "{:.2f}"), _g(f["ia_over_sampled"], "{:.2f}"),
+                         _g(f["rest_over_sampled"], "{:.2f}")])
+    octave = _table(["cells per box edge", "AA / sampled", "AA rest / sampled rest"],
+                    [[f"{r['cells']:.2f}", f"{r['aa_over_sampled']:.2f}",
+                      f"{r['rest_over_sampled']:.2f}"] for r in res["perlin"]])
+    note = (f"\n{res['boxes']} boxes of 1/{round(1 / res['size'])} per material, "
+            f"{res['grid']}² samples each, {_load_note(res['machine'])}. One Perlin octave "
+            "alone (3D, third coordinate constant), the same count of boxes measured in "
+            "cells:\n\n")
+    return _table(head, rows) + note + octave
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "aa_core": lambda: aa_core_md(load("aa_core")),
     "table1": lambda: table1_md(load("table1")),
@@ -404,6 +435,7 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "memory": lambda: memory_md(load("memory")),
     "jobs": lambda: jobs_md(load("jobs")),
     "linear": lambda: linear_md(load("linear")),
+    "width": lambda: width_md(load("width")),
 }
 # the tables of stability_measure.py's sections that docs/stability.md shows
 STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap", 0),
@@ -412,7 +444,7 @@ STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap"
 BLOCKS.update({f"stability-{sec}-{i}": (lambda sec=sec, i=i: stability_md(sec, i))
                for sec, i in STABILITY})
 DATA_FILES = ("aa_core", "table1", "bake_vs_cycles", "noise", "tape", "demo", "lightfield",
-              "memory", "stability", "jobs", "linear")
+              "memory", "stability", "jobs", "linear", "width")
 
 
 def blocks(text: str) -> list[tuple[str, str]]:
