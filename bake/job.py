@@ -33,9 +33,11 @@ from .texels import (
     mc_texels,
     rasterize,
     stopped_texels,
+    under_resolved,
 )
 
 REFINE_SHARE = 0.85  # progress fraction given to refinement / sampling
+UNDER_RESOLVED_SHARE = 0.01  # area share of sub-texel detail that earns a warning
 
 
 @dataclass
@@ -331,6 +333,24 @@ class BakeJob(SlicedJob):
             return c == "srgb"
         return self.sampler.channels == 3 and bool(self.sampler.is_colour)
 
+    def _resolution_warnings(self, leaves, size, extra) -> list[str]:
+        """A warning when the texture is coarser than the shader's detail on more than
+        UNDER_RESOLVED_SHARE of the area: how much, what certifying those means cost, and
+        the size that shows the detail (also in stats as "under_resolved")."""
+        if leaves is None or not len(leaves) or self.settings.method == "mc":
+            return []
+        u = under_resolved(leaves, size[0], size[1])
+        extra["under_resolved"] = u
+        if u["area_share"] <= UNDER_RESOLVED_SHARE:
+            return []
+        return [f"{size[0]}×{size[1]} under-resolves the shader on {u['area_share']:.1%} of "
+                f"the UV area: it varies more within a texel there than one region's bound "
+                f"follows, so each of those texels took {u['leaves_per_texel']:.0f} regions to "
+                f"certify its mean ({u['leaf_share']:.0%} of the bake's regions). At "
+                f"{u['needs']}² they would be texels of their own (the detail shows); to bake "
+                "faster, raise the tolerance or simplify the detail (fewer noise octaves, a "
+                "smaller scale)"]
+
     def _limit_warnings(self, leaves, error, covered, extra) -> list[str]:
         """One warning per limit that left texels over the tolerance: which limit, how
         many texels, how to lift it."""
@@ -373,9 +393,10 @@ class BakeJob(SlicedJob):
             "colorspace": "srgb" if self._srgb() else "linear",
             "area_samples_per_texel": counters["area_samples"] / (size[0] * size[1]),
             "files": {k: str(p) for k, p in self.paths.items()}, **extra,
-            "warnings": [*self.sampler.bake_warnings(tuple(size)),
-                         *self._limit_warnings(leaves, error, covered, extra)],
         }
+        stats["warnings"] = [*self.sampler.bake_warnings(tuple(size)),
+                             *self._resolution_warnings(leaves, size, stats),
+                             *self._limit_warnings(leaves, error, covered, extra)]
         return BakeResult(value, tx.lo, tx.hi, tx.coverage, error, size, stats,
                           dict(stats["files"]), leaves)
 

@@ -306,6 +306,37 @@ def detail_report(leaves: Leaves, tiles: int = 8, tolerance: float | None = None
     }
 
 
+def under_resolved(leaves: Leaves, width: int, height: int) -> dict:
+    """Detail finer than the texture: leaves of 1/16 texel or less (SMALL_LEAF: a texel
+    needed 16 or more to certify its mean) that converged away from unresolved leaves (the
+    slivers beside a jump are not detail), and leaves stopped at the maximum depth when
+    they cover UNRESOLVED_DETAIL of the area (a jump's along a line never do). Their
+    texels are certified as means, at the cost of these leaves. Returns the shares of the
+    UV area and of the leaves, leaves per texel there, and the size the detail needs."""
+    area = leaves.area
+    small = area < SMALL_LEAF / (width * height)
+    resolved = resolved_leaves(leaves)
+    detail = small & resolved
+    if detail.any():
+        near = _beside_unresolved(leaves, ~resolved, detail, max(width, height))
+        detail[np.flatnonzero(detail)[near]] = False
+    total = max(float(area.sum()), 1e-300)
+    stopped = small & ((leaves.flags & LIMIT) != 0)
+    if area[stopped].sum() / total >= UNRESOLVED_DETAIL:
+        detail |= stopped
+    share = float(area[detail].sum() / total)
+    texels = share * width * height
+    count = int(detail.sum())
+    return {"area_share": share, "leaves": count,
+            "leaf_share": count / max(len(leaves), 1),
+            "leaves_per_texel": count / texels if texels > 0 else 0.0,
+            "needs": int(2 ** leaves.level[detail].max()) if count else 0}
+
+
+UNRESOLVED_DETAIL = 0.1
+SMALL_LEAF = 0.07  # texels: a leaf two levels below the texel on both axes (1/16) or finer
+
+
 def stopped_texels(leaves: Leaves, over: np.ndarray) -> dict[str, int]:
     """Texels over the tolerance (``over`` (H, W) bool) that a leaf stopped by a limit
     overlaps: {"depth": LIMIT leaves' texels, "budget": BUDGET leaves'}."""
