@@ -8,10 +8,11 @@ operator can interleave timer events). A region is
 * a leaf when its bound half-width is within the tolerance in every channel and
   it is not on an island edge (its corners, located on the faces without evaluating
   the target), or when it cannot be split any more (maximum
-  level on both axes, or the evaluation budget is spent); or, when the texel size is
-  known, when the rest beside its exact linear part is within the tolerance (flag
-  LINEAR: every texel it covers gets its mean from that linear part, so a box spanning
-  many texels of a smooth shader need not be split down to each texel);
+  level on both axes, or the evaluation budget is spent); or when the rest beside its
+  exact linear part is within its share of the tolerance (all of it at a given size,
+  half in the first pass of an auto size) (flag LINEAR: every texel it covers gets its
+  mean from that linear part, so a box spanning many texels of a smooth shader need
+  not be split down to each texel);
 * split in two otherwise, along the axis that contributes most to its bound.
 
 Boxes are dyadic: the roots are cells of a 2^start_level grid over [0, 1]^2 that
@@ -179,15 +180,19 @@ def evaluate_bounds(sampler: UVSampler, lo: np.ndarray, hi: np.ndarray, method: 
     return _as_2d(b.lo, n), _as_2d(b.hi, n), w, b.tape if want_tape else None, means, lin
 
 
+def box_corners(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(4N, 2) the corners of boxes [a, b], corner-major: (a_u, a_v), (b_u, a_v),
+    (a_u, b_v), (b_u, b_v)."""
+    return np.concatenate([a, np.stack([b[:, 0], a[:, 1]], 1), np.stack([a[:, 0], b[:, 1]], 1),
+                           b])
+
+
 def corner_cover(sampler, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """(N,) share of the 4 box corners (inset by EDGE_INSET) that lie on a face."""
     if not len(lo):
         return np.ones(0)
     inset = (hi - lo) * EDGE_INSET
-    a, b = lo + inset, hi - inset
-    corners = np.concatenate(
-        [a, np.stack([b[:, 0], a[:, 1]], 1), np.stack([a[:, 0], b[:, 1]], 1), b]
-    )
+    corners = box_corners(lo + inset, hi - inset)
     return np.asarray(sampler.on_faces(corners), dtype=bool).reshape(4, len(lo)).mean(axis=0)
 
 
@@ -390,6 +395,7 @@ class Refiner:
         half = 0.5 * (bhi - blo)
         ok = ~empty & (half <= self.tolerance).all(axis=1)
         by_mean = np.zeros(len(lo), dtype=bool)
+        on_faces = np.zeros(len(lo), dtype=bool)  # corners already probed: all on faces
         if means is not None:  # a nested box needs only its mean within tolerance
             mhalf = 0.5 * (means[1] - means[0])
             by_mean = nested & ~empty & ~ok & (mhalf <= self.tolerance).all(axis=1)
@@ -401,6 +407,7 @@ class Refiner:
                                     parent_tape)
             if band is not None:
                 rows, mlo, mhi = band
+                on_faces[rows] = True
                 blo[rows], bhi[rows], half[rows] = mlo, mhi, 0.5 * (mhi - mlo)
                 by_mean[rows] = True
                 ok[rows] = True
@@ -415,7 +422,7 @@ class Refiner:
             half = np.where(by_linear[:, None], lhalf, half)
             ok |= by_linear
         can_tol = (level < self.max_level).any(axis=1)
-        cover = self._cover(lo, hi, ok | (~empty & ~can_tol))
+        cover = self._cover(lo, hi, (ok | (~empty & ~can_tol)) & ~on_faces)
         edge = cover < 1.0
         can_edge = (level < self.edge_level).any(axis=1)
         done_ok = ok & (~edge | ~can_edge)
@@ -455,8 +462,8 @@ class Refiner:
             return None
         tape = None if parent_tape is None else parent_tape.take(rows)
         _, _, _, _, means, _ = evaluate_bounds(
-            self.sampler, lo[rows] + BAND_INSET, hi[rows] - BAND_INSET, self.method, False,
-            tape, False, True)
+            self.sampler, lo[rows] + BAND_INSET, hi[rows] - BAND_INSET, self.method,
+            weights=False, tape=tape, want_tape=False, mean=True)
         self.stats.area_samples += len(rows)
         self.stats.band_samples += len(rows)
         s = share[rows, None]
@@ -473,8 +480,7 @@ class Refiner:
         spans at most twice the tolerance (5 point samples a box), a cheap sign that the
         box's mean misses the tolerance only because of its boundary band."""
         a, b = lo + BAND_INSET, hi - BAND_INSET
-        probes = np.concatenate([a, b, np.stack([a[:, 0], b[:, 1]], 1),
-                                 np.stack([b[:, 0], a[:, 1]], 1), 0.5 * (a + b)])
+        probes = np.concatenate([box_corners(a, b), 0.5 * (a + b)])
         f = np.asarray(self.sampler.points(probes), dtype=np.float64).reshape(5, len(lo), -1)
         self.stats.point_samples += 5 * len(lo)
         spread = np.fmax.reduce(f, axis=0) - np.fmin.reduce(f, axis=0)  # NaN: off faces
