@@ -200,8 +200,9 @@ def filter_md(fc: dict) -> str:
 
 
 def vs_cycles_summary(res: dict) -> str:
-    """README's paragraph: each material's AA bake against the Cycles bake of equal error."""
-    out = []
+    """README's paragraph: each certified AA bake against the Cycles bake of equal error;
+    the bakes stopped at their region cap in one sentence."""
+    out, capped = [], []
     for name, rs in res["rows"].items():
         for r in rs:
             if "aa" not in r:
@@ -209,12 +210,12 @@ def vs_cycles_summary(res: dict) -> str:
             aa, cyc = r["aa"], r["cycles"]
             last, got = cyc["series"][-1], cyc["reached"]
             if aa["capped"]:
-                state = (f"stopped at its region cap (certified max {aa['certified_max']:.3g}: "
-                         "it did not certify the tolerance)")
-            else:
-                state = f"every texel certified within {aa['certified_max']:.3g}" + (
-                    " (above the tolerance only where a jump crosses a texel)"
-                    if aa["certified_max"] > res["tolerance"] else "")
+                capped.append(f"{name} {r['resolution']}² ({aa['s']:.0f} s, certified max "
+                              f"{aa['certified_max']:.2g})")
+                continue
+            state = f"every texel certified within {aa['certified_max']:.3g}" + (
+                " (above the tolerance only where a jump crosses a texel)"
+                if aa["certified_max"] > res["tolerance"] else "")
             head = f"*{name}* {r['resolution']}²: the AA bake took {aa['s']:.1f} s, {state}"
             if got:
                 tail = (f"; Cycles at {got['spp']} spp ({got['s']:.2f} s) is within "
@@ -224,8 +225,12 @@ def vs_cycles_summary(res: dict) -> str:
                         f"({last['s']:.1f} s) and is provably ≥ "
                         f"{_g(last.get('lower_bound_max'))} off there")
             out.append(head + tail)
-    return ("Against Cycles' own bake at equal max error (tolerance 1/256, "
-            f"`{res['command']}`, {_load_note(res['machine'])}): " + "; ".join(out) + ".\n")
+    text = ("Against Cycles' own bake at equal max error (tolerance 1/256, "
+            f"`{res['command']}`, {_load_note(res['machine'])}): " + "; ".join(out) + ".")
+    if capped:
+        text += (" Stopped at their time budget's region cap, so not certified within the "
+                 "tolerance: " + ", ".join(capped) + ".")
+    return text + "\n"
 
 
 # --------------------------------------------------------------------------- other scripts
