@@ -591,25 +591,56 @@ FLAT_WIDTH = 4e-3
 # Per dimension: max over corners of sum_i |g_ci| and of |g_ci| (Cycles' gradients)
 GRAD_SUM = {1: 8.0, 2: 3.0, 3: 2.0, 4: 3.0}
 GRAD_MAX = {1: 8.0, 2: 2.0, 3: 1.0, 4: 1.0}
+FADE_D2_MAX = 5.7736  # max |fade''| on [0, 1]: 10 / sqrt(3), rounded up
+
+
+def _centre_slopes(g: np.ndarray, m: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """dN/df_z at the piece centres m (d, N) for z in `axes`: (k, N). N = sum_c W_c(u) L_c,
+    so dN/df_z = fade'(m_z) (W differentiated on z) . L + W . g_z, each one contraction."""
+    dims, n = m.shape
+    offs = np.array(_corners(dims), dtype=np.float64)
+    lm = np.einsum("cin,cin->cn", g, m[None] - offs[:, :, None])  # L_c(m), (C, N)
+    u = _fade(m)
+    out = np.empty((len(axes), n))
+    for k, z in enumerate(axes):
+        tens = np.stack([lm, g[:, z]]).reshape((2,) + (2,) * dims + (n,))
+        p = [np.stack([1.0 - u[i], 1.0 - u[i]]) for i in range(dims)]
+        q = [np.stack([u[i], u[i]]) for i in range(dims)]
+        p[z] = np.stack([-np.ones(n), 1.0 - u[z]])
+        q[z] = np.stack([np.ones(n), u[z]])
+        res = _contract(tens, p, q).reshape(2, n)
+        out[k] = _fade_d1(m[z]) * res[0] + res[1]
+    return out
 
 
 def fold_flat_axes(grads: np.ndarray, a: np.ndarray, b: np.ndarray, flat: np.ndarray) -> tuple:
-    """The cell polynomial with the axes in `flat` (d,) bool fixed at their centre: a
-    noise of fewer dims whose corner functions have constants, and what fixing costs.
+    """The cell polynomial with the axes in `flat` (d,) bool fixed at their centre t: a
+    noise of fewer dims whose corner functions have constants, the exact slope along each
+    fixed axis at the piece centre m, and the error of that first-order step.
 
     At f_z = t the z-lerp of corners c0 (offset 0 on z) and c1 (offset 1) is the corner
     function (1 - u) L_c0 + u L_c1, u = fade(t): gradient (1 - u) g_c0 + u g_c1 on the
-    other axes, constant (1 - u) (k_c0 + g_c0z t) + u (k_c1 + g_c1z (t - 1)). Moving f_z
-    over [a_z, b_z] changes the noise by at most h_z |dN/df_z|, and |dN/df_z| <=
-    max fade' |L_c1 - L_c0| + |g_cz| <= max fade' 2 GRAD_SUM + GRAD_MAX (|L_c| <= sum_i
-    |g_ci| in a cell). So a 3D noise over a plane's UVs costs a 2D one. Returns
-    (grads', const, err): (2^(d-k), d-k, N), (2^(d-k), N) and (N,)."""
+    other axes, constant (1 - u) (k_c0 + g_c0z t) + u (k_c1 + g_c1z (t - 1)). By the mean
+    value theorem N(f', z) - N(f', t) = sum_z (z - t) N_z(xi), and
+    |N_z(xi) - N_z(m)| <= sum_i h_i max |N_zi|, with |N_zi| <= fade'_z fade'_i 4 GRAD_SUM
+    + 2 GRAD_MAX (fade'_z + fade'_i) (i != z) and |N_zz| <= fade''max 2 GRAD_SUM +
+    4 fade'_z GRAD_MAX (|L_c| <= GRAD_SUM in a cell, fade' its max over the piece). The
+    slope keeps a narrow axis' variation correlated with its coordinate, so a difference
+    of two nearby evaluations (a Bump) cancels it as before; a 3D noise over a plane's UVs
+    costs a 2D one. Returns (grads', const, slope, err): (2^(d-k), d-k, N), (2^(d-k), N),
+    (k, N) and (N,)."""
     dims, n = a.shape
     g = grads.astype(np.float64)
     m, h = 0.5 * (a + b), 0.5 * (b - a)
     axes = np.flatnonzero(flat)
-    peak = _fade_d1(np.clip(0.5, a[axes], b[axes]))  # max fade' over [a_z, b_z]
-    err = (h[axes] * (2.0 * GRAD_SUM[dims] * peak + GRAD_MAX[dims])).sum(axis=0)
+    slope = _centre_slopes(g, m, axes)
+    fp = _fade_d1(np.clip(0.5, a, b))  # max fade' over each piece's axis
+    gs, gm = GRAD_SUM[dims], GRAD_MAX[dims]
+    err = np.zeros(n)
+    for z in axes:
+        mixed = fp[z] * fp * (4.0 * gs) + (2.0 * gm) * (fp[z] + fp)
+        mixed[z] = FADE_D2_MAX * 2.0 * gs + 4.0 * gm * fp[z]
+        err += h[z] * (mixed * h).sum(axis=0)
     const = np.zeros((1 << dims, n))
     for z in axes[::-1]:
         left = g.shape[0].bit_length() - 1  # axes still in the corner index
@@ -624,13 +655,14 @@ def fold_flat_axes(grads: np.ndarray, a: np.ndarray, b: np.ndarray, flat: np.nda
         g = (1.0 - u) * g0 + u * g1
         const = const.reshape(-1, n)
         g = g.reshape((-1,) + g.shape[-2:])
-    return g[:, ~flat], const, err
+    return g[:, ~flat], const, slope, err
 
 
 def _taylor_batch(grads: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple:
     """`cell_taylor_lin` in chunks of TAYLOR_CHUNK: (m, v, g, rq), rq = (qlo, qhi, wlo, whi).
     Axes narrower than FLAT_WIDTH on every piece of a chunk are folded away first
-    (`fold_flat_axes`, its error added to the ranges): their gradient is 0."""
+    (`fold_flat_axes`): their gradient is the exact centre slope, the step's error is
+    added to the ranges (and the slope's reach to the range of noise - v)."""
     dims, npiece = a.shape
     m = 0.5 * (a + b)
     v = np.empty(npiece)
@@ -641,17 +673,21 @@ def _taylor_batch(grads: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple:
         ca, cb, cg = a[:, sl], b[:, sl], grads[:, :, sl]
         flat = np.all(cb - ca <= FLAT_WIDTH, axis=1)
         flat[np.argmin(flat)] = False  # keep one axis
-        const = err = None
+        const = None
         if flat.any():
-            cg, const, err = fold_flat_axes(cg, ca, cb, flat)
+            cg, const, slope, err = fold_flat_axes(cg, ca, cb, flat)
+            reach = err + (0.5 * (cb[flat] - ca[flat]) * np.abs(slope)).sum(axis=0)
+            g[flat, sl] = slope
             ca, cb = ca[~flat], cb[~flat]
         live = np.flatnonzero(~flat)
         cm, v[sl], cgrad, *ranges = cell_taylor_lin(cg, ca, cb, const)
         m[live, sl], g[live, sl] = cm, cgrad
         rq[:, sl] = ranges
-        if err is not None:
-            rq[0::2, sl] -= err
-            rq[1::2, sl] += err
+        if const is not None:
+            rq[0, sl] -= err
+            rq[1, sl] += err
+            rq[2, sl] -= reach
+            rq[3, sl] += reach
     return m, v, g, rq
 
 

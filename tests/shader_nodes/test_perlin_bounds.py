@@ -280,7 +280,8 @@ FLAT_CASES = [(2, (1,)), (3, (2,)), (3, (0, 2)), (4, (3,)), (4, (2, 3)), (4, (0,
 def test_taylor_batch_folds_flat_axes_soundly(dims, flat, flat_width):
     """Axes of (near) zero width are folded away (`fold_flat_axes`): the batch's ranges
     still enclose the cell polynomial on dense samples, corners included; on exactly flat
-    axes v and the live gradient equal the unfolded kernel's and no range is wider."""
+    axes v and the live gradient equal the unfolded kernel's and no range is wider; a
+    flat axis' slope is the exact derivative at the centre."""
     rng = np.random.default_rng(dims * 11 + len(flat) + int(flat_width * 1e5))
     n = 400
     cells = rng.integers(-1000, 1000, (dims, n))
@@ -291,8 +292,12 @@ def test_taylor_batch_folds_flat_axes_soundly(dims, flat, flat_width):
     b[axes] = a[axes] + flat_width
     m, v, g, rq = perlin._taylor_batch(grads, a, b)
     live = [i for i in range(dims) if i not in flat]
-    assert np.all(g[axes] == 0.0)
-    if flat_width == 0.0:
+    for z in flat:  # a flat axis' slope is the exact derivative at the centre
+        step = np.zeros((dims, 1))
+        step[z] = 1e-6
+        fd = (perlin.cell_value(grads, m + step) - perlin.cell_value(grads, m - step)) / 2e-6
+        assert np.allclose(g[z], fd, rtol=0, atol=1e-6)
+    if flat_width == 0.0:  # v and the live gradient are the unfolded kernel's
         fm, fv, fg, *full = perlin.cell_taylor_lin(grads, a, b)
         assert np.allclose(v, fv, rtol=0, atol=1e-12)
         assert np.allclose(g[live], fg[live], rtol=0, atol=1e-12)
