@@ -499,11 +499,12 @@ def cell_taylor_lin(grads: np.ndarray, a: np.ndarray, b: np.ndarray,
     m = 0.5 * (a + b)
     h = 0.5 * (b - a)
     alpha, beta, delta = fade_linearisation(a, b)
-    offs = np.array(_corners(dims), dtype=np.float64)  # (C, d)
-    lm = np.einsum("cin,cin->cn", g64, m[None] - offs[:, :, None])  # L_c(m)
+    lm = corner_values(g64, m)  # L_c(m)
     if const is not None:
         lm += const
-    lr = np.einsum("cin,in->cn", np.abs(g64), h)  # radius of L_c over the box
+    lr = np.abs(g64[:, 0]) * h[0]  # radius of L_c over the box
+    for i in range(1, dims):
+        lr += np.abs(g64[:, i]) * h[i]
     shp = (2,) * dims + (n,)
     gt = np.ascontiguousarray(g64.transpose(1, 0, 2))  # (d, C, N)
     # --- R at the centre: v = P(alpha, m), D_i(alpha, m), E0_i(alpha) = sum_c W_c g_ci
@@ -594,12 +595,20 @@ GRAD_MAX = {1: 8.0, 2: 2.0, 3: 1.0, 4: 1.0}
 FADE_D2_MAX = 5.7736  # max |fade''| on [0, 1]: 10 / sqrt(3), rounded up
 
 
+def corner_values(g: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """L_c(f) = sum_i g_ci (f_i - o_ci) for every corner c: g (C, d, N), f (d, N) -> (C, N)."""
+    offs = np.array(_corners(f.shape[0]), dtype=np.float64)  # (C, d)
+    out = g[:, 0] * (f[0] - offs[:, 0, None])
+    for i in range(1, f.shape[0]):
+        out += g[:, i] * (f[i] - offs[:, i, None])
+    return out
+
+
 def _centre_slopes(g: np.ndarray, m: np.ndarray, axes: np.ndarray) -> np.ndarray:
     """dN/df_z at the piece centres m (d, N) for z in `axes`: (k, N). N = sum_c W_c(u) L_c,
     so dN/df_z = fade'(m_z) (W differentiated on z) . L + W . g_z, each one contraction."""
     dims, n = m.shape
-    offs = np.array(_corners(dims), dtype=np.float64)
-    lm = np.einsum("cin,cin->cn", g, m[None] - offs[:, :, None])  # L_c(m), (C, N)
+    lm = corner_values(g, m)
     u = _fade(m)
     out = np.empty((len(axes), n))
     for k, z in enumerate(axes):
