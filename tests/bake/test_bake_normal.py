@@ -323,9 +323,11 @@ def test_strong_tilt_bake_warns_and_certifies(scene, tmp_path):
     outcome = jobs.TextureBakeJob(request).run()
     assert outcome.error is None, outcome.error
     figures = outcome.stats["maps"]["normal"]
-    warning, *limits = figures["warnings"]  # the tilt, then any limit that left texels over
+    # the tilt, then what made texels costly or left them over: under-resolution, limits
+    warning, *limits = figures["warnings"]
     assert "NormalMapped" in warning and "Principled BSDF:Normal" in warning, warning
-    assert all("stayed over the tolerance" in w for w in limits), limits
+    assert all("stayed over the tolerance" in w or "under-resolves the shader" in w
+               for w in limits), limits
     assert f"Warning: {warning}" in outcome.summary  # the panel and the CLI show it
     planes = read_exr(figures["files"]["texture"])
     ours = np.stack([planes["R"], planes["G"], planes["B"]], axis=-1).reshape(-1, 3)
