@@ -543,20 +543,23 @@ def _mesh_data(obj: Any, ob_eval: Any, me: Any, material: Any, uv_map: str | Non
     co = _foreach(me.vertices, "co", nv, 3)
     uvs = {u.name: _foreach(u.uv, "vector", nl, 2) for u in me.uv_layers}
     corner_n = _foreach(me.corner_normals, "vector", nl, 3)
-    render = next((u.name for u in me.uv_layers if u.active_render), layer.name)
+    # names as Python strings first: calc_tangents reallocates the corner layers, so a
+    # UV layer read after it may be freed memory (seen on bpy 5.0 as a garbled name)
+    bake_uv = str(layer.name)
+    render = next((str(u.name) for u in me.uv_layers if u.active_render), bake_uv)
     data = mesh.MeshData(
         tri_loops=all_loops[keep], smooth=all_smooth[keep], loop_vert=loop_vert, co=co,
         corner_normal=corner_n, uvs=uvs, colors=_color_attributes(me, loop_vert, nl,
                                                                   bpy.app.version),
-        bake_uv=layer.name, render_uv=render,
-        bake_tangents=_mesh_tangents(me, {layer.name}, nl).get(layer.name),
-        default_color=me.color_attributes.default_color_name or "",
+        bake_uv=bake_uv, render_uv=render,
+        default_color=str(me.color_attributes.default_color_name or ""),
         matrix_world=np.array(ob_eval.matrix_world, dtype=np.float64),
         texspace_location=np.array(me.texspace_location, dtype=np.float64),
         texspace_size=np.array(me.texspace_size, dtype=np.float64),
         object_info=_object_info(obj, material), name=obj.name,
         bake_differential=bake_differential(bpy.app.version),
         packed_normals=tuple(bpy.app.version) >= PACKED_NORMALS)
+    data.bake_tangents = _mesh_tangents(me, {bake_uv}, nl).get(bake_uv)  # last: see above
     return data, (all_loops, all_smooth)
 
 
