@@ -306,6 +306,10 @@ def detail_report(leaves: Leaves, tiles: int = 8, tolerance: float | None = None
     }
 
 
+UNRESOLVED_DETAIL = 0.1
+SMALL_LEAF = 0.07  # texels: a leaf two levels below the texel on both axes (1/16) or finer
+
+
 def under_resolved(leaves: Leaves, width: int, height: int) -> dict:
     """Detail finer than the texture: leaves of 1/16 texel or less (SMALL_LEAF: a texel
     needed 16 or more to certify its mean) that converged away from unresolved leaves (the
@@ -333,8 +337,6 @@ def under_resolved(leaves: Leaves, width: int, height: int) -> dict:
             "needs": int(2 ** leaves.level[detail].max()) if count else 0}
 
 
-UNRESOLVED_DETAIL = 0.1
-SMALL_LEAF = 0.07  # texels: a leaf two levels below the texel on both axes (1/16) or finer
 
 
 def stopped_texels(leaves: Leaves, over: np.ndarray) -> dict[str, int]:

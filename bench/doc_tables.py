@@ -424,6 +424,26 @@ def width_md(res: dict) -> str:
     return _table(head, rows) + note + octave
 
 
+def _area(texels: float) -> str:
+    return f"{texels:g}" if texels >= 1 else f"1/{round(1 / texels)}"
+
+
+def levels_md(res: dict) -> str:
+    """bench/bench_levels.py: evaluations and leaves per region size."""
+    out = []
+    for run in res["runs"]:
+        head = ["region (texels)", "evaluated", "converged", "stopped at the depth limit"]
+        rows = [[_area(r["texels"]), str(r["evaluated"]), str(r["converged"]),
+                 str(r["limit"])] for r in run["levels"]]
+        out.append(f"**{run['material']} at {run['resolution']}²**: {run['seconds']:.1f} s, "
+                   f"{run['area_samples']} evaluations ({run['regions_per_texel']:.2f} per "
+                   f"texel), certified max {run['certified_max']:.3g}, "
+                   f"{run['over_tolerance']} texels over the tolerance.\n\n"
+                   + _table(head, rows))
+    return "\n".join(out) + (f"\nTolerance 1/{round(1 / res['tolerance'])}, every core, "
+                             f"{_load_note(res['machine'])}.\n")
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "aa_core": lambda: aa_core_md(load("aa_core")),
     "table1": lambda: table1_md(load("table1")),
@@ -441,6 +461,7 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "jobs": lambda: jobs_md(load("jobs")),
     "linear": lambda: linear_md(load("linear")),
     "width": lambda: width_md(load("width")),
+    "levels": lambda: levels_md(load("levels")),
 }
 # the tables of stability_measure.py's sections that docs/stability.md shows
 STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap", 0),
@@ -449,7 +470,7 @@ STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap"
 BLOCKS.update({f"stability-{sec}-{i}": (lambda sec=sec, i=i: stability_md(sec, i))
                for sec, i in STABILITY})
 DATA_FILES = ("aa_core", "table1", "bake_vs_cycles", "noise", "tape", "demo", "lightfield",
-              "memory", "stability", "jobs", "linear", "width")
+              "memory", "stability", "jobs", "linear", "width", "levels")
 
 
 def blocks(text: str) -> list[tuple[str, str]]:
