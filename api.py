@@ -34,10 +34,10 @@ class Sampler(sampler.Sampler):
                                  f"{getattr(obj, 'type', None)!r}); select a mesh object")
         self.object = obj
         self.material = translate.resolve_material(obj, material)
-        base, tangent = bump.split_tangent_target(target)
+        base, convention = bump.split_tangent_target(target)
         graph = translate.translate(self.material, base)
-        if tangent:  # "Node:Normal@tangent": the tangent-space bake colour of that normal
-            bump.wrap_tangent_space(graph)
+        if convention:  # "Node:Normal@tangent": the tangent-space bake colour of that normal
+            bump.wrap_tangent_space(graph, convention)
         data = translate.extract_mesh(obj, self.material, uv_map)
         super().__init__(graph, data, target, name=f"{obj.name}_{self.material.name}")
 

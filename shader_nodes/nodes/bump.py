@@ -19,6 +19,7 @@ from ..registry import node, props
 
 TANGENT_NORMAL = "affine_bake.TangentNormal"
 TANGENT_SUFFIX = "@tangent"  # "Principled BSDF:Normal@tangent": the bake's tangent colour
+DIRECTX_SUFFIX = "@tangent-directx"  # the same with green down (DirectX, Unreal)
 BAKE_BIAS = 1e-5  # bake.cc normal_compress adds 1e-5 so that flat maps round to 128
 
 Vec = tuple[Any, Any, Any]
@@ -149,7 +150,8 @@ def _with_specular_correction(ar: Any, world: Vec, ctx: Any) -> tuple[Any, Vec]:
 def tangent_normal(ar: Any, nd: ir.Node, inp: dict, ctx: Any) -> dict[str, Any]:
     """The colour Blender's tangent-space NORMAL bake writes for a world normal: to object
     space by M^T (mul_transposed_mat3_m4_v3), through the inverse of the interpolated
-    (T, B, N) frame, normalised, n / 2 + 0.5 + 1e-5 (swizzle +X +Y +Z). Bounds include
+    (T, B, N) frame, normalised, n / 2 + 0.5 + 1e-5 (swizzle +X +Y +Z, or +X -Y +Z with
+    props["green_down"]). Bounds include
     Cycles' specular-normal correction (_with_specular_correction); props["output"] ==
     "tilt" returns 1 where it may apply, 0 elsewhere (tilt_share)."""
     world = inp.get("Value") if nd.props.get("linked", True) else None
@@ -171,6 +173,8 @@ def tangent_normal(ar: Any, nd: ir.Node, inp: dict, ctx: Any) -> dict[str, Any]:
     coef = (_dot(n_obj, _cross(b, n)), _dot(n_obj, _cross(n, t)), _dot(n_obj, _cross(t, b)))
     unit = ar.normalize(tuple(s * c for c in coef))
     unit = [ar.intersect(x, -1.0, 1.0) for x in unit]  # components of a unit (or 0) vector
+    if nd.props.get("green_down", False):  # swizzle +X -Y +Z
+        unit[1] = -unit[1]
     return {"Value": tuple(x * 0.5 + (0.5 + BAKE_BIAS) for x in unit)}
 
 
@@ -219,19 +223,23 @@ _bump.subprograms = ("Height",)
 node("ShaderNodeBump")(_bump)
 
 
-def split_tangent_target(target: str) -> tuple[str, bool]:
-    """("Node:Input", True) for a "Node:Input@tangent" target, else (target, False)."""
-    if target.endswith(TANGENT_SUFFIX):
-        return target[:-len(TANGENT_SUFFIX)], True
-    return target, False
+def split_tangent_target(target: str) -> tuple[str, str | None]:
+    """("Node:Input", convention) for a "Node:Input@tangent" target ("opengl") or a
+    "Node:Input@tangent-directx" one ("directx"), else (target, None)."""
+    for suffix, convention in ((TANGENT_SUFFIX, "opengl"), (DIRECTX_SUFFIX, "directx")):
+        if target.endswith(suffix):
+            return target[:-len(suffix)], convention
+    return target, None
 
 
-def wrap_tangent_space(graph: ir.Graph) -> ir.Graph:
-    """Make the graph's target the tangent-space bake colour of its (world) normal."""
+def wrap_tangent_space(graph: ir.Graph, convention: str = "opengl") -> ir.Graph:
+    """Make the graph's target the tangent-space bake colour of its (world) normal: +Y
+    green (OpenGL, Blender's default) or -Y (DirectX, Blender's bake with G = -Y)."""
     sink = graph.nodes[graph.target.node]
     linked = isinstance(sink.inputs.get("Value"), ir.Link)
     name = "affine_bake:TangentNormal"
-    graph.add(ir.Node(name, TANGENT_NORMAL, props={"linked": linked},
+    graph.add(ir.Node(name, TANGENT_NORMAL, props={"linked": linked,
+                                                   "green_down": convention == "directx"},
                       inputs={"Value": graph.target}, input_types={"Value": "VECTOR"},
                       output_types={"Value": "VECTOR"}))
     graph.target = ir.Link(name, "Value")
@@ -273,7 +281,7 @@ def tilt_warnings(sampler: Any, size: tuple[int, int]) -> list[str]:
         return []
     target = getattr(sampler, "target", "")
     material = getattr(getattr(sampler, "material", None), "name", "") or "the material"
-    return [f"{material} {target.removesuffix(TANGENT_SUFFIX)}: the normal tilts beyond "
+    return [f"{material} {split_tangent_target(target)[0]}: the normal tilts beyond "
             f"Cycles' specular limit (about 45 deg) at {share:.1%} of texels: Cycles turns "
             "the specular closures' normal towards the face there and bakes a weighted "
             "mean; the certified error covers it (wider there)"]

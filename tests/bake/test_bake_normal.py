@@ -69,6 +69,25 @@ def test_tangent_normal_map_points_match_cycles(scene, kind, strength):
         assert np.abs(cycles[cov] - [0.5, 0.5, 1.0]).max() > 0.05
 
 
+@pytest.mark.parametrize("kind", ["plane", "sphere"])
+def test_directx_normal_map_matches_cycles_green_down_bake(scene, kind):
+    """The DirectX convention (green down) is Cycles' bake with swizzle +X -Y +Z, points
+    and bounds alike; it is the OpenGL map with G flipped about 0.5."""
+    obj = _mesh(kind)
+    mat = _normal_map_material(obj, 1.0)
+    cycles = oracle.bake_normal_tangent(obj, mat, RES, green="NEG_Y").reshape(-1, 3)
+    cov = oracle.bake_coverage(obj, RES).ravel()
+    uv = oracle.bake_sample_uvs(RES)
+    dx = api.Sampler(obj, target=f"Principled BSDF:Normal{bump.DIRECTX_SUFFIX}")
+    ours = dx.points(uv)
+    assert np.abs(ours[cov] - cycles[cov]).max() <= POINT_TOL
+    gl = api.Sampler(obj, target=TARGET).points(uv)
+    assert np.abs(ours[cov, 1] - (1.0 + 2 * bump.BAKE_BIAS - gl[cov, 1])).max() <= 1e-6
+    assert np.abs(ours[cov, 1] - gl[cov, 1]).max() > 0.05  # the flip shows
+    lo, hi = dx.bounds(uv[cov] - 0.5 / RES, uv[cov] + 0.5 / RES)
+    assert np.all(lo <= cycles[cov] + 1e-6) and np.all(cycles[cov] <= hi + 1e-6)
+
+
 @pytest.mark.parametrize("space", ["OBJECT", "WORLD"])
 def test_object_and_world_normal_map_points_match_cycles(scene, space):
     obj = oracle.add_plane()

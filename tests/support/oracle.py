@@ -228,9 +228,11 @@ def bake_normal_tangent(
     obj: bpy.types.Object,
     material: bpy.types.Material | None = None,
     resolution: int | tuple[int, int] = 64,
+    green: str = "POS_Y",
 ) -> np.ndarray:
-    """Cycles' NORMAL bake in tangent space (swizzle +X +Y +Z, 1 spp) of `obj` into a
-    (H, W, 3) float32 array, row 0 at v = 0: colour = n_tangent / 2 + 0.5 (+ 1e-5)."""
+    """Cycles' NORMAL bake in tangent space (swizzle +X `green` +Z, 1 spp; NEG_Y is
+    DirectX's) of `obj` into a (H, W, 3) float32 array, row 0 at v = 0: colour =
+    n_tangent / 2 + 0.5 (+ 1e-5)."""
     width, height = (resolution, resolution) if isinstance(resolution, int) else resolution
     material = material or obj.active_material
     scene = bpy.context.scene
@@ -238,10 +240,11 @@ def bake_normal_tangent(
     scene.cycles.bake_type = "NORMAL"
     bake = scene.render.bake
     bake.normal_space = "TANGENT"
-    bake.normal_r, bake.normal_g, bake.normal_b = "POS_X", "POS_Y", "POS_Z"
+    bake.normal_r, bake.normal_g, bake.normal_b = "POS_X", green, "POS_Z"
     _only_selected(obj)
     with _bake_target_image(material, width, height) as image:
-        bpy.ops.object.bake(type="NORMAL", normal_space="TANGENT", use_clear=True, margin=0)
+        bpy.ops.object.bake(type="NORMAL", normal_space="TANGENT", normal_r="POS_X",
+                            normal_g=green, normal_b="POS_Z", use_clear=True, margin=0)
         pixels = np.empty(width * height * 4, dtype=np.float32)
         image.pixels.foreach_get(pixels)
     return pixels.reshape(height, width, 4)[..., :3].copy()
