@@ -70,6 +70,7 @@ class BakeSettings:
     name: str | None = None
     samples: int = 16  # MC samples per texel
     png_bits: int = 8
+    half_float: bool = False  # the texture EXR in half floats (the error counts the rounding)
     colorspace: str = "auto"  # "auto" | "srgb" | "linear"
     auto_cap: int = 4096
     auto_floor: int = 16
@@ -333,15 +334,18 @@ class BakeJob(SlicedJob):
             return c == "srgb"
         return self.sampler.channels == 3 and bool(self.sampler.is_colour)
 
-    def _resolution_warnings(self, leaves, size, extra) -> list[str]:
+    def _under_resolved(self, leaves, size) -> dict | None:
+        """`texels.under_resolved` of a certified bake (stats "under_resolved")."""
+        if leaves is None or not len(leaves) or self.settings.method == "mc":
+            return None
+        return under_resolved(leaves, size[0], size[1])
+
+    @staticmethod
+    def _resolution_warnings(u: dict | None, size) -> list[str]:
         """A warning when the texture is coarser than the shader's detail on more than
         UNDER_RESOLVED_SHARE of the area: how much, what certifying those means cost, and
-        the size that shows the detail (also in stats as "under_resolved")."""
-        if leaves is None or not len(leaves) or self.settings.method == "mc":
-            return []
-        u = under_resolved(leaves, size[0], size[1])
-        extra["under_resolved"] = u
-        if u["area_share"] <= UNDER_RESOLVED_SHARE:
+        the size that shows the detail."""
+        if u is None or u["area_share"] <= UNDER_RESOLVED_SHARE:
             return []
         return [f"{size[0]}×{size[1]} under-resolves the shader on {u['area_share']:.1%} of "
                 f"the UV area: it varies more within a texel there than one region's bound "
@@ -380,6 +384,11 @@ class BakeJob(SlicedJob):
         certified = s.method != "mc"
         error = tx.error
         covered = tx.covered
+        if s.half_float:  # the file holds half floats: certify those
+            value = value.astype(np.float16).astype(np.float64)
+            with np.errstate(invalid="ignore"):
+                error = np.max(np.maximum(value - tx.lo, tx.hi - value), axis=-1)
+            error[~covered] = np.nan
         cov_err = error[covered]
         stats = {
             "resolution": list(size), "tolerance": s.tolerance, "method": s.method,
@@ -394,8 +403,11 @@ class BakeJob(SlicedJob):
             "area_samples_per_texel": counters["area_samples"] / (size[0] * size[1]),
             "files": {k: str(p) for k, p in self.paths.items()}, **extra,
         }
+        unresolved = self._under_resolved(leaves, size)
+        if unresolved is not None:
+            stats["under_resolved"] = unresolved
         stats["warnings"] = [*self.sampler.bake_warnings(tuple(size)),
-                             *self._resolution_warnings(leaves, size, stats),
+                             *self._resolution_warnings(unresolved, size),
                              *self._limit_warnings(leaves, error, covered, extra)]
         return BakeResult(value, tx.lo, tx.hi, tx.coverage, error, size, stats,
                           dict(stats["files"]), leaves)
@@ -412,7 +424,7 @@ class BakeJob(SlicedJob):
         r.stats["wall_s"] = time.perf_counter() - (self._started or time.perf_counter())
         plot = error_plot(r.error, s.tolerance, certified=s.method != "mc")
         outputs.write_atomic({
-            p["texture"]: outputs.texture_planes(r.value, r.coverage),
+            p["texture"]: outputs.texture_planes(r.value, r.coverage, s.half_float),
             p["bounds"]: outputs.bound_planes(r.lo, r.hi),
             p["png"]: outputs.png_bytes(r.value, srgb, s.png_bits),
             p["error_plot"]: outputs.png_bytes(plot, srgb=False),

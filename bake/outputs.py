@@ -63,7 +63,7 @@ def _temp_path(path: Path) -> Path:
 
 
 # EXR ------------------------------------------------------------------------------
-def _outward_float32(x: np.ndarray, toward: float) -> np.ndarray:
+def outward_float32(x: np.ndarray, toward: float) -> np.ndarray:
     """A float32 copy of ``x`` rounded toward ``toward`` (-inf: down, +inf: up), NaN kept.
 
     Rounds in place, a block of rows at a time, so the only full-size array is the result.
@@ -85,11 +85,13 @@ def channel_names(channels: int) -> list[str]:
 
 
 def write_exr(path: Path, planes: dict[str, np.ndarray]) -> None:
-    """Write (H, W) float32 planes (row 0 = bottom) as a ZIP-compressed scanline EXR."""
+    """Write (H, W) planes (row 0 = bottom) as a ZIP-compressed scanline EXR: float16
+    planes as half, the rest as float32."""
     import OpenEXR
 
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    data = {k: np.ascontiguousarray(v[::-1], dtype=np.float32) for k, v in planes.items()}
+    data = {k: np.ascontiguousarray(v[::-1], dtype=np.float16 if v.dtype == np.float16
+                                    else np.float32) for k, v in planes.items()}
     OpenEXR.File(header, data).write(str(path))
 
 
@@ -101,11 +103,15 @@ def read_exr(path: str | os.PathLike) -> dict[str, np.ndarray]:
         return {k: np.array(c.pixels[::-1]) for k, c in f.channels().items()}
 
 
-def texture_planes(value: np.ndarray, coverage: np.ndarray) -> dict[str, np.ndarray]:
-    """R, G, B (a 1-channel map is repeated as grey) and A = coverage."""
+def texture_planes(value: np.ndarray, coverage: np.ndarray,
+                   half: bool = False) -> dict[str, np.ndarray]:
+    """R, G, B (a 1-channel map is repeated as grey) and A = coverage; float16 planes
+    (a half EXR) when `half`."""
     rgb = value if value.shape[2] == 3 else np.repeat(value[..., :1], 3, axis=2)
     planes = {c: rgb[..., i] for i, c in enumerate("RGB")}
     planes["A"] = coverage
+    if half:
+        planes = {c: p.astype(np.float16) for c, p in planes.items()}
     return planes
 
 
@@ -113,9 +119,9 @@ def bound_planes(lo: np.ndarray, hi: np.ndarray) -> dict[str, np.ndarray]:
     """lo.* and hi.* float32 planes, rounded outward; each is a bottom-first view of a
     top-first contiguous array, so write_exr passes it to OpenEXR without another copy."""
     names = channel_names(lo.shape[2])
-    planes = {f"lo.{n}": _outward_float32(lo[::-1, :, i], -np.inf)[::-1]
+    planes = {f"lo.{n}": outward_float32(lo[::-1, :, i], -np.inf)[::-1]
               for i, n in enumerate(names)}
-    planes.update({f"hi.{n}": _outward_float32(hi[::-1, :, i], np.inf)[::-1]
+    planes.update({f"hi.{n}": outward_float32(hi[::-1, :, i], np.inf)[::-1]
                    for i, n in enumerate(names)})
     return planes
 

@@ -75,6 +75,25 @@ class AffineBakeSettings(bpy.types.PropertyGroup):
     output_dir: StringProperty(name="Output", subtype="DIR_PATH", default="//affine_bake/")
     pack_images: BoolProperty(name="Pack Images", default=False,
                               description="Pack the baked images into the .blend file")
+    packing: EnumProperty(
+        name="Pack Channels", default="none",
+        items=[("none", "None", "No packed map"),
+               ("gltf", "glTF ORM", "R occlusion (1), G roughness, B metallic"),
+               ("unreal", "Unreal ORM", "R occlusion (1), G roughness, B metallic"),
+               ("hdrp", "HDRP Mask", "R metallic, G occlusion (1), B detail mask (1), "
+                                     "A smoothness = 1 - roughness")],
+        description="Also pack the PBR maps into one image as an engine reads it")
+    bits: EnumProperty(
+        name="Bit Depth", default="8",
+        items=[("8", "8-bit PNG", ""), ("16", "16-bit PNG", ""),
+               ("half", "Half EXR", "The texture EXR in half floats"),
+               ("float", "Float EXR", "")],
+        description="Bit depth of the PNGs, or the texture EXR's float type")
+    normal_convention: EnumProperty(
+        name="Normal Map", default="opengl",
+        items=[("opengl", "OpenGL (Y+)", "Green up: Blender, glTF, Unity"),
+               ("directx", "DirectX (Y-)", "Green down: Unreal, 3ds Max")],
+        description="The normal map's green channel convention")
     overwrite: BoolProperty(name="Overwrite", default=False,
                             description="Replace outputs already in the output folder")
     # Run-time state shown by the panel.

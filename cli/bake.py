@@ -33,6 +33,14 @@ def add_parser(sub) -> None:
                            "tcp://10.0.0.5:8786; needs `pip install distributed`)")
     bake.add_argument("--uv-map", help="UV map to bake into (default: the active render one)")
     bake.add_argument("--out", required=True, help="output folder")
+    bake.add_argument("--pack", metavar="PRESET|R=MAP,G=MAP,B=MAP[,A=MAP]",
+                      help="also pack maps into one image: gltf or unreal (ORM), hdrp (mask "
+                           "map), or a map name, NAME.r, 1-NAME or a number per channel")
+    bake.add_argument("--bits", default="8", metavar="8|16|half|float",
+                      help="bit depth: 8/16-bit PNG, half/float EXR; for all maps or per map "
+                           "as MAP=BITS,... (the packed map is 'packed')")
+    bake.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
+                      help="normal map green channel: up (OpenGL, Blender) or down (DirectX)")
     bake.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     bake.add_argument("--preview", action="store_true",
                       help="also render EEVEE (baked) beside Cycles (procedural) with PSNR")
@@ -68,7 +76,8 @@ def request_from_args(args: argparse.Namespace):
         method=args.method, samples=args.samples, max_depth=args.max_depth,
         max_regions=args.max_regions, margin=args.margin,
         out_dir=str(Path(args.out).resolve()), overwrite=args.overwrite,
-        uv_map=args.uv_map, jobs=args.jobs, scheduler=args.scheduler,
+        uv_map=args.uv_map, jobs=args.jobs, scheduler=args.scheduler, packing=args.pack,
+        bits=args.bits, normal_convention=args.normal_convention,
     ))
 
 

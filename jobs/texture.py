@@ -17,11 +17,12 @@ import bpy
 import numpy as np
 
 from .. import api
-from ..bake import BakeJob, BakeSettings, SlicedJob
+from ..bake import BakeJob, BakeSettings, SlicedJob, packing
 from ..bake import outputs as bake_outputs
 from ..bake.pool import resolve_jobs
 from ..shader_nodes import translate
 from ..shader_nodes.errors import BakeInputError
+from ..shader_nodes.nodes.bump import DIRECTX_SUFFIX, TANGENT_SUFFIX
 from .base import JobOutcome, check_out_folder, refuse_existing, safe_name
 from .request import MAX_RESOLUTION, Request, scene_fields
 from .scene import (
@@ -44,7 +45,7 @@ PBR_INPUTS = {
     "IOR": "ior", "Anisotropic": "anisotropic", "Thin Wall": "thin_wall",
 }
 NORMAL_STEM = "normal"  # the Normal input: a tangent-space normal map (Non-Color)
-TANGENT_SUFFIX = "@tangent"  # = shader_nodes.nodes.bump.TANGENT_SUFFIX
+NORMAL_CONVENTIONS = {"opengl": TANGENT_SUFFIX, "directx": DIRECTX_SUFFIX}
 HEIGHT_STEM = "height"  # the Displacement node's Height feeding the Material Output
 DISPLACEMENT_STEM = "displacement"  # else the output's Displacement vector (world space)
 
@@ -60,7 +61,10 @@ class BakeRequest(Request):
     max_depth: int | None = None
     max_regions: int = 4_000_000  # region evaluations per map before refinement stops
     margin: int = 16
-    pack: bool = False  # pack the image datablocks into the .blend instead of linking files
+    pack_images: bool = False  # pack the image datablocks into the .blend, not link files
+    packing: str | None = None  # a channel packing: preset or "R=MAP,G=MAP,B=MAP[,A=MAP]"
+    bits: str = "8"  # 8 | 16 (PNG) | half | float (EXR), or "MAP=BITS,...[,BITS]" per map
+    normal_convention: str = "opengl"  # opengl (green up) | directx (green down)
     jobs: int = 0  # worker processes refining tiles of a map; 0: one per core
     scheduler: str | None = None  # a Dask scheduler's address: tiles go to its cluster
 
@@ -72,6 +76,36 @@ class BakeRequest(Request):
         if not (isinstance(self.jobs, int) and self.jobs >= 0):
             raise BakeInputError(f"{flag}jobs must be a number of processes >= 0 (0: one per "
                                  f"core), not {self.jobs!r}")
+        if self.normal_convention not in NORMAL_CONVENTIONS:
+            raise BakeInputError(f"{flag}normal-convention must be opengl or directx, not "
+                                 f"{self.normal_convention!r}")
+        map_bits(self.bits, flag)
+        if self.packing is not None:
+            try:
+                packing.parse_packing(self.packing)
+            except packing.PackingError as exc:
+                raise BakeInputError(str(exc).replace("--pack", f"{flag}pack")) from None
+
+    def bits_of(self, stem: str) -> str:
+        """The bit depth of map `stem` (or of the packed map, stem "packed")."""
+        per_map, default = map_bits(self.bits)
+        return per_map.get(stem, default)
+
+
+def map_bits(text: str, flag: str = "") -> tuple[dict[str, str], str]:
+    """"16" or "normal=16,packed=8,half" as ({map: bits}, default bits); BakeInputError."""
+    per_map, default = {}, "8"
+    for part in (p.strip() for p in str(text).split(",") if p.strip()):
+        name, _, bits = part.rpartition("=")
+        if bits not in packing.BITS:
+            raise BakeInputError(f"{flag}bits {text!r}: {bits!r} is not one of "
+                                 f"{', '.join(packing.BITS)} (8 or 16: PNG, half or float: "
+                                 "EXR), for all maps or as MAP=BITS")
+        if name:
+            per_map[name.strip()] = bits
+        else:
+            default = bits
+    return per_map, default
 
 
 def request_from_scene(scene: bpy.types.Scene, obj: bpy.types.Object) -> BakeRequest:
@@ -80,11 +114,15 @@ def request_from_scene(scene: bpy.types.Scene, obj: bpy.types.Object) -> BakeReq
     return BakeRequest(**scene_fields(scene, obj),
                        target=s.socket if s.target == "socket" else s.target,
                        samples=s.mc_samples, max_depth=s.max_depth, margin=s.margin,
-                       pack=s.pack_images, jobs=s.jobs)
+                       pack_images=s.pack_images, jobs=s.jobs, bits=s.bits,
+                       packing=None if s.packing == "none" else s.packing,
+                       normal_convention=s.normal_convention)
 
 
-def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
-    """(map stem, "Node:Input") for every Principled BSDF input that a link drives."""
+def pbr_targets(material: bpy.types.Material,
+                normal_convention: str = "opengl") -> list[tuple[str, str]]:
+    """(map stem, "Node:Input") for every Principled BSDF input that a link drives; the
+    normal map in `normal_convention` (opengl: green up, directx: green down)."""
     if material is None or material.node_tree is None:
         raise BakeInputError("PBR baking needs a node material with a Principled BSDF")
     bsdf = _principled(material)
@@ -94,7 +132,8 @@ def pbr_targets(material: bpy.types.Material) -> list[tuple[str, str]]:
     targets = [(stem, f"{bsdf.name}:{name}") for name, stem in PBR_INPUTS.items()
                if name in bsdf.inputs and bsdf.inputs[name].is_linked]
     if bsdf.inputs["Normal"].is_linked:  # a tangent-space normal map, as Blender bakes it
-        targets.append((NORMAL_STEM, f"{bsdf.name}:Normal{TANGENT_SUFFIX}"))
+        suffix = NORMAL_CONVENTIONS[normal_convention]
+        targets.append((NORMAL_STEM, f"{bsdf.name}:Normal{suffix}"))
     targets += displacement_targets(material)
     if not targets:
         raise BakeInputError(f'No input of Principled BSDF "{bsdf.name}" is linked: '
@@ -147,6 +186,7 @@ class TextureBakeJob(SlicedJob):
         self.obj = find_object(request.object_name)
         self.material = bake_material(self.obj, request.material)
         self.maps = self._map_targets()
+        self.packing = self._packing()
         self.samplers = {stem: self._sampler(target) for stem, target in self.maps}
         self._check_memory()
         self._check_out_dir()
@@ -154,6 +194,8 @@ class TextureBakeJob(SlicedJob):
         self._job: BakeJob | None = None
         self._results: dict = {}
         self._constants: dict = {}
+        self._constant_bounds: dict = {}
+        self._packed: dict | None = None  # the packed map's stats once written
         self._begin()
 
     @classmethod
@@ -164,9 +206,38 @@ class TextureBakeJob(SlicedJob):
     def _map_targets(self) -> list[tuple[str, str]]:
         target = self.request.target
         if target == "pbr":
-            return pbr_targets(self.material)
+            return pbr_targets(self.material, self.request.normal_convention)
         stem = "emit" if target == "emit" else target.replace(":", "_").replace(" ", "_")
         return [(stem, target)]
+
+    def _packing(self) -> list[packing.Source] | None:
+        """The packing's sources, each checked against what this job can give: a map it
+        bakes, an unlinked Principled input (its value), or a preset's default."""
+        if self.request.packing is None:
+            return None
+        sources = packing.parse_packing(self.request.packing)
+        known = {stem for stem, _ in self.maps} | set(self._unlinked_inputs())
+        for channel, src in zip(packing.CHANNELS, sources, strict=False):
+            if src.name is not None and src.name not in known | set(packing.DEFAULTS):
+                raise BakeInputError(
+                    f"--pack {channel}={src.describe()}: this bake makes no map named "
+                    f"{src.name!r} (it makes {', '.join(sorted(known))}); name one of them or "
+                    "give a number")
+        return sources
+
+    def _unlinked_inputs(self) -> dict[str, packing.MapData]:
+        """The unlinked Principled inputs of a PBR set as constant maps (their values)."""
+        bsdf = _principled(self.material) if self.request.target == "pbr" else None
+        if bsdf is None:
+            return {}
+        out = {}
+        for name, stem in PBR_INPUTS.items():
+            sock = bsdf.inputs.get(name)
+            if sock is None or sock.is_linked or not hasattr(sock, "default_value"):
+                continue
+            value = np.atleast_1d(np.asarray(sock.default_value, np.float32))[:3]
+            out[stem] = packing.MapData(value, value, value)
+        return out
 
     def _sampler(self, target: str):
         return api.Sampler(self.obj, target=target, material=self.material,
@@ -203,6 +274,15 @@ class TextureBakeJob(SlicedJob):
         if not self.request.overwrite:
             refuse_existing(p for stem, _ in self.maps for p in
                             bake_outputs.output_paths(path, self._file_stem(stem)).values())
+            if self.packing is not None:
+                refuse_existing(self._packed_paths().values())
+
+    def _packed_paths(self) -> dict[str, Path]:
+        preset = self.request.packing.strip().lower()
+        name = {"gltf": "gltf_orm", "unreal": "unreal_orm", "hdrp": "hdrp_mask"}.get(
+            preset, "packed")
+        return packing.packed_paths(self.request.out_dir, self._file_stem(name),
+                                    self.request.bits_of("packed"))
 
     def _file_stem(self, stem: str) -> str:
         return f"{safe_name(self.material.name)}_{stem}"
@@ -248,14 +328,30 @@ class TextureBakeJob(SlicedJob):
             for path in res.files.values():
                 Path(path).unlink(missing_ok=True)
         self._results.clear()
+        self._discard_packed()
 
     def _settings(self, stem: str) -> BakeSettings:
         r = self.request
-        return BakeSettings(resolution=r.resolution, tolerance=r.tolerance, method=r.method,
+        bits = r.bits_of(stem)
+        return BakeSettings(resolution=self._resolution(stem), tolerance=r.tolerance,
+                            method=r.method, png_bits=16 if bits == "16" else 8,
+                            half_float=bits == "half",
                             max_depth=r.max_depth, margin=r.margin, out_dir=r.out_dir,
                             overwrite=r.overwrite, name=self._file_stem(stem),
                             samples=r.samples, max_regions=r.max_regions, jobs=self.jobs,
                             scheduler=r.scheduler)
+
+    def _resolution(self, stem: str):
+        """The request's size; an auto-sized packed map takes the size of the first packed
+        map already baked (packed channels need one size)."""
+        r = self.request
+        if r.resolution != "auto" or self.packing is None:
+            return r.resolution
+        packed = {src.name for src in self.packing}
+        if stem not in packed:
+            return r.resolution
+        done = [res.stats["resolution"] for name, res in self._results.items() if name in packed]
+        return tuple(done[0]) if done else r.resolution
 
     def _constant_map(self, stem: str) -> bool:
         """A PBR input whose bound over the whole UV domain is within the tolerance is
@@ -268,13 +364,20 @@ class TextureBakeJob(SlicedJob):
         if np.isnan(lo).any() or np.any((hi - lo) / 2 > self.request.tolerance):
             return False
         self._constants[stem] = ((lo + hi) / 2).ravel().tolist()
+        self._constant_bounds[stem] = (lo.ravel(), hi.ravel())
         return True
 
     # results ------------------------------------------------------------------------
     def _finish(self) -> JobOutcome:
+        if self.packing is not None:
+            self._write_packed()
         images = {stem: _create_image(res, f"{self._file_stem(stem)}")
                   for stem, res in self._results.items()}
-        if self.request.pack:
+        if self._packed is not None:
+            image = bpy.data.images.load(self._packed["files"]["image"], check_existing=True)
+            image.colorspace_settings.name = "Non-Color"
+            images["packed"] = image
+        if self.request.pack_images:
             for image in images.values():
                 image.pack()
         plot = next((res.files.get("error_plot") for res in self._results.values()), None)
@@ -282,6 +385,34 @@ class TextureBakeJob(SlicedJob):
             images["error_plot"] = bpy.data.images.load(plot, check_existing=True)
         stats = self._stats()
         return JobOutcome(summary=_summary(stats), stats=stats, images=images)
+
+    def _write_packed(self) -> None:
+        """Pack the finished maps' files (read back) into the packed map and write it whole;
+        a map without files (no output folder) packs from memory."""
+        if self.request.out_dir is None:
+            raise BakeInputError("--pack needs an output folder (--out) to write the packed map")
+        maps = self._unlinked_inputs()
+        for stem, (lo, hi) in self._constant_bounds.items():
+            maps[stem] = packing.MapData((lo + hi) / 2, lo, hi)
+        for stem, res in self._results.items():
+            maps[stem] = _map_data(res)
+        try:
+            packed = packing.pack(self.packing, maps)
+        except packing.PackingError as exc:
+            raise BakeInputError(str(exc)) from None
+        paths = self._packed_paths()
+        stats = {"packing": self.request.packing, "object": self.obj.name,
+                 "material": self.material.name, "tolerance": self.request.tolerance,
+                 "resolution": list(packed.value.shape[1::-1])}
+        payloads = packing.packed_payloads(paths, packed, self.request.bits_of("packed"), stats)
+        bake_outputs.write_atomic(payloads)
+        self._packed = payloads[paths["stats"]]
+
+    def _discard_packed(self) -> None:
+        if self._packed is not None:
+            for path in self._packed["files"].values():
+                Path(path).unlink(missing_ok=True)
+            self._packed = None
 
     def _stats(self) -> dict:
         targets = dict(self.maps)
@@ -293,8 +424,9 @@ class TextureBakeJob(SlicedJob):
             normal = maps[NORMAL_STEM]
             normal["warnings"] = [*normal.get("warnings", []),
                                   *layered_normal_warnings(self.material)]
+        packed = {"packed": self._packed} if self._packed is not None else {}
         if self.request.target != "pbr":
-            return {**next(iter(maps.values())), "object": self.obj.name,
+            return {**next(iter(maps.values())), **packed, "object": self.obj.name,
                     "material": self.material.name, "uv_map": self.request.uv_map,
                     "maps": maps}
         bounded = [m for m in maps.values() if "constant" not in m]
@@ -307,7 +439,7 @@ class TextureBakeJob(SlicedJob):
             "resolution": bounded[0]["resolution"] if bounded else [0, 0],
             "certified_max_error": max(errors) if errors else None,
             "pixels_over_tolerance": sum(m.get("pixels_over_tolerance") or 0 for m in bounded),
-            "uv_map": self.request.uv_map,
+            "uv_map": self.request.uv_map, **packed,
         }
 
 
@@ -318,6 +450,20 @@ def _light(result):
         result.value = result.lo = result.hi = result.coverage = result.error = None
         result.leaves = None
     return result
+
+
+def _map_data(result) -> packing.MapData:
+    """A finished map as packing reads it: its texture and bounds EXR read back (the files
+    are the certificate), or its arrays when it wrote none."""
+    files = result.files
+    if not files.get("texture"):
+        return packing.MapData(result.value, result.lo, result.hi, result.coverage)
+    tex, bounds = bake_outputs.read_exr(files["texture"]), bake_outputs.read_exr(files["bounds"])
+    names = bake_outputs.channel_names(3 if "lo.R" in bounds else 1)
+    value = np.stack([tex[c] for c in "RGB"[: len(names)]], axis=-1)
+    lo = np.stack([bounds[f"lo.{c}"] for c in names], axis=-1)
+    hi = np.stack([bounds[f"hi.{c}"] for c in names], axis=-1)
+    return packing.MapData(value, lo, hi, tex["A"])
 
 
 def _create_image(result, name: str):

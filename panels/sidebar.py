@@ -30,6 +30,10 @@ def draw_bake_panel(layout, context) -> None:
     col.prop(settings, "output_dir")
     col.prop(settings, "overwrite")
     col.prop(settings, "pack_images")
+    if settings.target == "pbr":
+        col.prop(settings, "packing")
+        col.prop(settings, "normal_convention")
+    col.prop(settings, "bits")
     layout.separator()
     if settings.running:
         layout.progress(factor=settings.progress, text=settings.status or "Baking… (Esc cancels)")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import io
 import json
-import zlib
 
 import numpy as np
 import OpenEXR
@@ -14,6 +13,7 @@ from PIL import Image
 from affine_bake.bake import BakeCancelled, BakeJob, bake_texture, outputs, pngio
 from affine_bake.bake.errorplot import error_plot, text_mask
 from affine_bake.bake.synthetic import FunctionSampler
+from affine_bake.tests.support.pngread import decode_png
 
 STATS_KEYS = {"resolution", "tolerance", "method", "target", "wall_s", "area_samples",
               "band_samples", "point_samples", "leaves", "max_depth_reached", "certified_max_error",
@@ -92,25 +92,10 @@ def test_png_round_trip(bits, channels):
     px = rng.integers(0, 2**bits, size=(5, 7, channels)).astype(np.uint8 if bits == 8 else
                                                                    np.uint16)
     data = pngio.encode_png(px)
-    assert np.array_equal(_decode_filter0(data, 5, 7, channels, bits), px)
+    assert np.array_equal(decode_png(data, 5, 7, channels, bits), px)
     if bits == 8 or channels == 1:  # PIL keeps 16 bits only for grey
         img = np.asarray(Image.open(io.BytesIO(data))).reshape(5, 7, channels)[::-1]
         assert np.array_equal(img.astype(np.int64), px.astype(np.int64))
-
-
-def _decode_filter0(data: bytes, h: int, w: int, c: int, bits: int) -> np.ndarray:
-    """Independent minimal decoder for the writer's layout (one IDAT, filter 0)."""
-    assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    pos, idat = 8, b""
-    while pos < len(data):
-        n = int.from_bytes(data[pos:pos + 4], "big")
-        kind = data[pos + 4:pos + 8]
-        if kind == b"IDAT":
-            idat += data[pos + 8:pos + 8 + n]
-        pos += 12 + n
-    raw = np.frombuffer(zlib.decompress(idat), np.uint8).reshape(h, -1)
-    assert (raw[:, 0] == 0).all()
-    return raw[:, 1:].copy().view(">u2" if bits == 16 else np.uint8).reshape(h, w, c)[::-1]
 
 
 def test_srgb_transfer():

@@ -283,5 +283,5 @@ def test_memory_estimate_refuses_a_bake_too_large_for_this_machine(scene, tmp_pa
 
 def test_pack_option_packs_the_baked_images(scene, tmp_path):
     obj, _ = scenes.gradient_plane()
-    outcome = jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path, pack=True)).run()
+    outcome = jobs.TextureBakeJob(scenes.texture_request(obj, tmp_path, pack_images=True)).run()
     assert outcome.images["emit"].packed_file is not None

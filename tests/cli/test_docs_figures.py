@@ -19,7 +19,7 @@ import doc_tables  # noqa: E402
 
 # header line of each table that states facts of the code, not a measurement
 PROSE_TABLES = {
-    "baking.md": {"| key | file | content |"},
+    "baking.md": {"| key | file | content |", "| preset | R | G | B | A | file |"},
     "lightfield.md": {"| module | what |"},
     "api.md": {"| exception | when |", "| node | outputs |", "| node | outputs and limits |"},
     "design.md": {"| folder | bpy | what it is |"},
