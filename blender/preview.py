@@ -36,7 +36,8 @@ def toggle_preview(scene: bpy.types.Scene, obj: bpy.types.Object) -> str:
     if not images and not constants:
         raise PreviewError("Bake first: the last bake wrote no texture to preview")
     material = obj.active_material
-    show_preview(obj, make_preview_material(material, images, constants, stats.get("uv_map")))
+    show_preview(obj, make_preview_material(material, images, constants, stats.get("uv_map"),
+                                            directx=directx_normal(stats)))
     set_material_preview_shading()
     return f'Previewing the bake of "{material.name}" on "{obj.name}"'
 
@@ -63,10 +64,17 @@ def _load_image(path: str) -> bpy.types.Image:
         raise PreviewError(f"Cannot load the baked texture {path}: {exc}") from None
 
 
-def make_preview_material(original, images: dict, constants: dict, uv_map: str | None = None):
+def make_preview_material(original, images: dict, constants: dict, uv_map: str | None = None,
+                          *, name: str | None = None, packed: dict | None = None,
+                          directx: bool = False):
     """A new material: Emission from the emit map, or a Principled BSDF fed by pbr maps,
-    displaced (as bump, what EEVEE shows) by a baked height or displacement map."""
-    mat, nt, out = new_node_material((original.name if original else "Bake") + PREVIEW_SUFFIX)
+    displaced (as bump, what EEVEE shows) by a baked height or displacement map. The
+    original's unlinked Principled inputs keep their values; `packed` {input: (image,
+    channel, invert)} feeds inputs from a packed map's channels through Separate Color
+    (instead of their own maps); `directx`: the normal map has green down, flipped back for
+    the Normal Map node."""
+    mat, nt, out = new_node_material(name or (original.name if original else "Bake")
+                                     + PREVIEW_SUFFIX)
     uv = nt.nodes.new("ShaderNodeUVMap")
     if uv_map:
         uv.uv_map = uv_map
@@ -77,18 +85,106 @@ def make_preview_material(original, images: dict, constants: dict, uv_map: str |
         return mat
     bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
     nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
-    for name in set(images) | set(constants):
-        socket = bsdf.inputs.get(name)
-        if socket is None:
+    _copy_unlinked_inputs(original, bsdf)
+    packed = packed or {}
+    for key in set(images) | set(constants):
+        socket = bsdf.inputs.get(key)
+        if socket is None or key in packed:
             continue
-        if name == "Normal":
+        if key == "Normal":
             nmap = nt.nodes.new("ShaderNodeNormalMap")
-            _feed(nt, uv, nmap.inputs["Color"], images.get(name), constants.get(name))
+            if uv_map:
+                nmap.uv_map = uv_map
+            _feed(nt, uv, nmap.inputs["Color"], images.get(key), constants.get(key))
+            if directx and key in images:
+                _flip_green(nt, nmap.inputs["Color"])
             nt.links.new(nmap.outputs["Normal"], socket)
         else:
-            _feed(nt, uv, socket, images.get(name), constants.get(name))
+            _feed(nt, uv, socket, images.get(key), constants.get(key))
+    _feed_packed(nt, uv, bsdf, packed)
     _wire_displacement(nt, uv, out, original, images, constants)
     return mat
+
+
+def _copy_unlinked_inputs(original, bsdf) -> None:
+    """The values of the original Principled BSDF's unlinked inputs (a baked map or constant
+    replaces the linked ones)."""
+    tree = original.node_tree if original is not None else None
+    source = next((n for n in tree.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled"), None) \
+        if tree is not None else None
+    if source is None:
+        return
+    for sock in source.inputs:
+        target = bsdf.inputs.get(sock.name)
+        if target is not None and not sock.is_linked and hasattr(sock, "default_value"):
+            target.default_value = sock.default_value
+    for prop in ("distribution", "subsurface_method"):
+        setattr(bsdf, prop, getattr(source, prop))
+
+
+def _feed_packed(nt, uv, bsdf, packed: dict) -> None:
+    """Each input in `packed` from its channel of the packed image (1 - it when inverted)."""
+    splits: dict = {}
+    for key, (image, channel, invert) in packed.items():
+        if image.name not in splits:
+            tex = _image_node(nt, image)
+            nt.links.new(uv.outputs["UV"], tex.inputs["Vector"])
+            sep = nt.nodes.new("ShaderNodeSeparateColor")
+            nt.links.new(tex.outputs["Color"], sep.inputs["Color"])
+            splits[image.name] = (tex, sep)
+        tex, sep = splits[image.name]
+        out = tex.outputs["Alpha"] if channel == 3 else sep.outputs[channel]
+        if invert:
+            one_minus = nt.nodes.new("ShaderNodeMath")
+            one_minus.operation = "SUBTRACT"
+            one_minus.inputs[0].default_value = 1.0
+            nt.links.new(out, one_minus.inputs[1])
+            out = one_minus.outputs["Value"]
+        nt.links.new(out, bsdf.inputs[key])
+
+
+def _flip_green(nt, socket) -> None:
+    """Insert G -> 1 - G before `socket` (a DirectX normal map into the Normal Map node)."""
+    link = socket.links[0]
+    sep = nt.nodes.new("ShaderNodeSeparateColor")
+    comb = nt.nodes.new("ShaderNodeCombineColor")
+    flip = nt.nodes.new("ShaderNodeMath")
+    flip.operation = "SUBTRACT"
+    flip.inputs[0].default_value = 1.0
+    nt.links.new(link.from_socket, sep.inputs["Color"])
+    nt.links.new(sep.outputs[0], comb.inputs[0])
+    nt.links.new(sep.outputs[1], flip.inputs[1])
+    nt.links.new(flip.outputs["Value"], comb.inputs[1])
+    nt.links.new(sep.outputs[2], comb.inputs[2])
+    nt.links.new(comb.outputs["Color"], socket)
+
+
+def packed_inputs(stats: dict, load) -> dict:
+    """{Principled input: (image, channel, invert)} for the packed map of a PBR bake's
+    stats: the channels whose source is a baked map; `load(path)` gives its image."""
+    from ..bake.packing import parse_packing
+
+    packed = stats.get("packed")
+    if not packed:
+        return {}
+    maps = stats.get("maps") or {}
+    image = load(packed["files"]["image"])
+    out = {}
+    for channel, src in enumerate(parse_packing(packed["packing"])):
+        figures = maps.get(src.name) if src.name else None
+        if figures is None or "constant" in figures:
+            continue
+        key = figures.get("target", "").split(":", 1)[-1].split("@", 1)[0]
+        out[key] = (image, channel, src.invert)
+    return out
+
+
+def directx_normal(stats: dict) -> bool:
+    """Whether a bake's normal map has green down (DirectX)."""
+    from ..shader_nodes.nodes.bump import split_tangent_target
+
+    target = ((stats.get("maps") or {}).get("normal") or {}).get("target", "")
+    return split_tangent_target(target)[1] == "directx"
 
 
 def _wire_displacement(nt, uv, out, original, images: dict, constants: dict) -> None:
@@ -125,11 +221,17 @@ def _original_displacement_node(original):
     return node if node.bl_idname == "ShaderNodeDisplacement" else None
 
 
+def _image_node(nt, image):
+    """An Image Texture node reading `image` bilinearly, clamped at the UV square's edges
+    (Repeat would blend the opposite edge into the border texels)."""
+    tex = nt.nodes.new("ShaderNodeTexImage")
+    tex.image, tex.interpolation, tex.extension = image, "Linear", "EXTEND"
+    return tex
+
+
 def _feed(nt, uv_node, socket, image, constant) -> None:
     if image is not None:
-        tex = nt.nodes.new("ShaderNodeTexImage")
-        tex.image = image
-        tex.interpolation = "Linear"
+        tex = _image_node(nt, image)
         nt.links.new(uv_node.outputs["UV"], tex.inputs["Vector"])
         nt.links.new(tex.outputs["Color"], socket)
         return

@@ -41,6 +41,10 @@ def add_parser(sub) -> None:
                            "as MAP=BITS,... (the packed map is 'packed')")
     bake.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
                       help="normal map green channel: up (OpenGL, Blender) or down (DirectX)")
+    bake.add_argument("--apply", choices=("slot", "duplicate"),
+                      help="then create the baked material on the object's slots or on a "
+                           "duplicate object, and save the .blend as NAME_baked.blend (over "
+                           "the file itself with --overwrite)")
     bake.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     bake.add_argument("--preview", action="store_true",
                       help="also render EEVEE (baked) beside Cycles (procedural) with PSNR")
@@ -90,6 +94,7 @@ def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
             raise BadInput("bake: give the .blend file to open")
         open_blend_safely(args.blend)
     request = request_from_args(args)
+    saved = _apply_path(args) if args.apply else None
     try:
         job = TextureBakeJob(request)
     except BakeInputError as exc:
@@ -104,7 +109,32 @@ def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
     print(outcome.summary)
     for key, path in sorted(outcome.stats.get("files", {}).items()):
         print(f"  {key}: {path}")
+    if saved is not None:
+        _apply(job, outcome, args.apply, saved)
     return EXIT_OK
+
+
+def _apply_path(args: argparse.Namespace) -> Path:
+    """Where --apply saves the file, checked before any work."""
+    import bpy
+
+    from ..blender.apply import ApplyError, saved_blend_path
+
+    try:
+        return saved_blend_path(args.blend or bpy.data.filepath, args.overwrite)
+    except ApplyError as exc:
+        raise BadInput(str(exc)) from None
+
+
+def _apply(job, outcome, assign: str, path: Path) -> None:
+    from ..blender.apply import ApplyError, apply_bake, save_blend
+
+    try:
+        done = apply_bake(job.obj, outcome.stats, outcome.images, assign.upper())
+    except ApplyError as exc:
+        raise BadInput(str(exc)) from None
+    save_blend(path)
+    print(f'  baked material: "{done.material.name}" on "{done.object.name}", saved {path}')
 
 
 def _preview(job, outcome, out_dir: Path) -> None:

@@ -40,6 +40,9 @@ def draw_bake_panel(layout, context) -> None:
     else:
         layout.operator("affine_bake.bake_texture", icon="RENDER_STILL")
     layout.operator("affine_bake.preview", icon="SHADING_TEXTURE")
+    row = layout.row(align=True)
+    row.operator("affine_bake.apply_bake", icon="MATERIAL").assign = "SLOT"
+    row.operator("affine_bake.apply_bake", text="On a Duplicate").assign = "DUPLICATE"
     _draw_last_stats(layout, settings)
     draw_light_field_section(layout, context)
 

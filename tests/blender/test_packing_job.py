@@ -20,29 +20,13 @@ pytestmark = pytest.mark.bpy
 RES = scenes.TEXTURE_RES
 
 
-def _pbr_plane():
-    """Base Color and Roughness from UV (Roughness = U), Metallic unlinked at 0.25."""
-    obj, mat = scenes.gradient_plane("Packed")
-    nt = mat.node_tree
-    emission = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeEmission")
-    colour = emission.inputs["Color"].links[0].from_socket
-    bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
-    out = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
-    nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
-    nt.links.new(colour, bsdf.inputs["Base Color"])
-    sep = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeSeparateXYZ")
-    nt.links.new(sep.outputs["X"], bsdf.inputs["Roughness"])
-    bsdf.inputs["Metallic"].default_value = 0.25
-    return obj, mat
-
-
 def _exr(path, names):
     planes = outputs.read_exr(path)
     return np.stack([planes[n] for n in names], axis=-1)
 
 
 def test_gltf_orm_packs_the_baked_roughness_bit_for_bit(scene, tmp_path):
-    obj, _ = _pbr_plane()
+    obj, _ = scenes.pbr_plane()
     request = scenes.texture_request(obj, tmp_path, target="pbr", packing="gltf", bits="float")
     outcome = jobs.TextureBakeJob(request).run()
     assert outcome.error is None, outcome.error
@@ -64,7 +48,7 @@ def test_gltf_orm_packs_the_baked_roughness_bit_for_bit(scene, tmp_path):
 
 
 def test_hdrp_mask_map_smoothness_is_one_minus_roughness_in_8_bits(scene, tmp_path):
-    obj, _ = _pbr_plane()
+    obj, _ = scenes.pbr_plane()
     request = scenes.texture_request(obj, tmp_path, target="pbr", packing="hdrp",
                                      bits="roughness=16,8")
     outcome = jobs.TextureBakeJob(request).run()
@@ -81,7 +65,7 @@ def test_hdrp_mask_map_smoothness_is_one_minus_roughness_in_8_bits(scene, tmp_pa
 
 
 def test_a_packing_naming_no_baked_map_is_refused_before_any_work(scene, tmp_path):
-    obj, _ = _pbr_plane()
+    obj, _ = scenes.pbr_plane()
     request = scenes.texture_request(obj, tmp_path, target="pbr",
                                      packing="R=rough,G=roughness,B=0")
     with pytest.raises(jobs.BakeInputError, match="no map named 'rough'.*roughness"):
@@ -107,7 +91,7 @@ def test_half_float_texture_certifies_its_stored_values(scene, tmp_path):
 
 
 def test_command_line_packs_and_flips_the_normal_map(scene, tmp_path, capsys):
-    obj, mat = _pbr_plane()
+    obj, mat = scenes.pbr_plane()
     nt = mat.node_tree
     bsdf = nt.nodes["Principled BSDF"] if "Principled BSDF" in nt.nodes else next(
         n for n in nt.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled")
@@ -144,7 +128,7 @@ def test_panel_settings_reach_the_request(scene, tmp_path):
 
     affine_bake.register()
     try:
-        obj, _ = _pbr_plane()
+        obj, _ = scenes.pbr_plane()
         s = bpy.context.scene.affine_bake
         s.target, s.packing, s.bits, s.normal_convention = "pbr", "hdrp", "16", "directx"
         s.output_dir = str(tmp_path)

@@ -33,6 +33,22 @@ def gradient_plane(name: str = "Grad"):
     return obj, mat
 
 
+def pbr_plane(name: str = "Packed"):
+    """Base Color and Roughness from UV (Roughness = U), Metallic unlinked at 0.25."""
+    obj, mat = gradient_plane(name)
+    nt = mat.node_tree
+    emission = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeEmission")
+    colour = emission.inputs["Color"].links[0].from_socket
+    bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
+    out = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
+    nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
+    nt.links.new(colour, bsdf.inputs["Base Color"])
+    sep = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeSeparateXYZ")
+    nt.links.new(sep.outputs["X"], bsdf.inputs["Roughness"])
+    bsdf.inputs["Metallic"].default_value = 0.25
+    return obj, mat
+
+
 def sock(collection, identifier: str):
     """A node socket by identifier (bpy indexes sockets by name, which repeats on Math)."""
     return next(s for s in collection if s.identifier == identifier)
