@@ -9,6 +9,8 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 CORE_VENV := .venv-core
 CORE_STAMP := $(CORE_VENV)/.installed
+WEB := tests/web
+WEB_STAMP := $(WEB)/node_modules/.installed
 OPENEXR := 3.5.3
 WHEEL_PLATFORMS := manylinux_2_28_x86_64 win_amd64 macosx_11_0_arm64 macosx_10_15_x86_64
 WHEEL_PYTHONS := 311 313
@@ -20,7 +22,7 @@ demo: $(STAMP)
 	$(PY) -m affine_bake demo --out demo_out
 
 # The bpy tests in .venv, the rest in .venv-core (no bpy): each test runs once.
-test: $(STAMP) wheels test-core
+test: $(STAMP) wheels test-core $(WEB_STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m pytest -m bpy tests
 
@@ -52,6 +54,15 @@ $(STAMP): pyproject.toml
 	$(PIP) install "bpy==$(BPY)" "numpy>=2" "OpenEXR==$(OPENEXR)" pytest hypothesis ruff matplotlib pyinstrument distributed
 	$(PIP) install --no-deps -e .
 	touch $(STAMP)
+
+# The glTF tests' tools: the Khronos validator, three.js and playwright-core from the npm
+# registry (versions locked in tests/web/package-lock.json), Debian's chromium to drive.
+$(WEB_STAMP): $(WEB)/package.json $(WEB)/package-lock.json
+	@command -v node >/dev/null || { echo "error: Node.js (node, npm) is required for the glTF tests" >&2; exit 1; }
+	command -v chromium >/dev/null || { apt-get install -y -q chromium || { apt-get update -q && apt-get install -y -q chromium; }; } \
+	  || { echo "error: install Debian's chromium (apt-get install chromium) for the glTF tests" >&2; exit 1; }
+	cd $(WEB) && npm ci --no-audit --no-fund --loglevel=error
+	touch $(WEB_STAMP)
 
 $(CORE_STAMP): pyproject.toml
 	@test -n "$(PYTHON_313)" || { echo "error: Python 3.13 is required for $(CORE_VENV)" >&2; exit 1; }

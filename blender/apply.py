@@ -30,10 +30,12 @@ class Applied:
 
 
 def apply_bake(obj: bpy.types.Object, stats: dict, images: dict | None = None,
-               assign: str = "SLOT") -> Applied:
+               assign: str = "SLOT", files: str = "texture") -> Applied:
     """The bake whose `stats` (a job's outcome stats) are given, as a new material on `obj`
     (assign "SLOT") or on a duplicate of `obj` with its own mesh ("DUPLICATE"). `images`:
-    the job's image datablocks by map stem (else the maps' files are loaded)."""
+    the job's image datablocks by map stem (else the maps' files are loaded); `files`:
+    which of a map's files to load, "texture" (the float EXR) or "png" (what a glTF
+    embeds)."""
     if assign not in ASSIGN:
         raise ApplyError(f"assign must be one of {', '.join(ASSIGN)}, not {assign!r}")
     original = bpy.data.materials.get(stats.get("material") or "")
@@ -43,8 +45,10 @@ def apply_bake(obj: bpy.types.Object, stats: dict, images: dict | None = None,
     if not any(slot.material == original for slot in obj.material_slots):
         raise ApplyError(f'"{obj.name}" has no slot with material "{original.name}": select '
                          "the object that was baked")
+    if files == "png":
+        images = None  # the job's datablocks are the EXRs
     baked, constants = inputs_from_stats(stats, lambda stem, figures: _image(
-        (images or {}).get(stem), figures))
+        (images or {}).get(stem), figures, files))
     if not baked and not constants:
         raise ApplyError("Bake first: the last bake wrote no texture to apply")
     material = make_preview_material(
@@ -59,15 +63,17 @@ def apply_bake(obj: bpy.types.Object, stats: dict, images: dict | None = None,
     return Applied(material, target, slots, assign == "DUPLICATE")
 
 
-def _image(image, figures: dict):
-    """A map's image: the job's datablock, else its texture file loaded (None: no file)."""
+def _image(image, figures: dict, files: str):
+    """A map's image: the job's datablock, else its `files` file loaded (None: no file)."""
     if image is not None:
         return image
-    path = (figures.get("files") or {}).get("texture")
+    path = (figures.get("files") or {}).get(files)
     return _data_image(path, colour=figures.get("colorspace") == "srgb") if path else None
 
 
 def _data_image(path: str, colour: bool = False) -> bpy.types.Image:
+    """A baked file as an image: data maps Non-Color; a colour PNG is sRGB-encoded, a colour
+    EXR linear (Blender's defaults for them)."""
     if not Path(path).is_file():
         raise ApplyError(f"The baked texture {path} is missing: bake again")
     image = bpy.data.images.load(path, check_existing=True)

@@ -45,6 +45,9 @@ def add_parser(sub) -> None:
                       help="then create the baked material on the object's slots or on a "
                            "duplicate object, and save the .blend as NAME_baked.blend (over "
                            "the file itself with --overwrite)")
+    bake.add_argument("--export-gltf", metavar="FILE.glb",
+                      help="then export the object with the baked material through Blender's "
+                           "glTF exporter (textures embedded; a PBR bake packs glTF ORM)")
     bake.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     bake.add_argument("--preview", action="store_true",
                       help="also render EEVEE (baked) beside Cycles (procedural) with PSNR")
@@ -85,6 +88,20 @@ def request_from_args(args: argparse.Namespace):
     ))
 
 
+def _gltf_path(args: argparse.Namespace) -> Path | None:
+    """The --export-gltf file, checked before any work."""
+    if not args.export_gltf:
+        return None
+    path = Path(args.export_gltf).resolve()
+    if path.suffix.lower() not in (".glb", ".gltf"):
+        raise BadInput(f"--export-gltf {path.name}: name a .glb or .gltf file")
+    if path.exists() and not args.overwrite:
+        raise BadInput(f"{path} exists; pass --overwrite to replace it")
+    if not path.parent.is_dir():
+        raise BadInput(f"--export-gltf: the folder {path.parent} does not exist")
+    return path
+
+
 def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
     """The `bake` command: exit 0 on success, 2 on bad input, 1 on failure."""
     from ..jobs.texture import BakeInputError, TextureBakeJob
@@ -95,6 +112,9 @@ def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
         open_blend_safely(args.blend)
     request = request_from_args(args)
     saved = _apply_path(args) if args.apply else None
+    gltf = _gltf_path(args)
+    if gltf is not None and request.target == "pbr" and request.packing is None:
+        request.packing = "gltf"  # the metallicRoughness texture glTF reads
     try:
         job = TextureBakeJob(request)
     except BakeInputError as exc:
@@ -109,9 +129,21 @@ def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
     print(outcome.summary)
     for key, path in sorted(outcome.stats.get("files", {}).items()):
         print(f"  {key}: {path}")
+    if gltf is not None:  # before --apply: the export applies the PNGs to the object itself
+        _export(job, outcome, gltf)
     if saved is not None:
         _apply(job, outcome, args.apply, saved)
     return EXIT_OK
+
+
+def _export(job, outcome, path: Path) -> None:
+    from ..blender.gltf import GltfExportError, export_gltf
+
+    try:
+        export_gltf(job.obj, outcome.stats, path)
+    except GltfExportError as exc:
+        raise BadInput(str(exc)) from None
+    print(f"  glTF: {path}")
 
 
 def _apply_path(args: argparse.Namespace) -> Path:

@@ -43,6 +43,7 @@ def draw_bake_panel(layout, context) -> None:
     row = layout.row(align=True)
     row.operator("affine_bake.apply_bake", icon="MATERIAL").assign = "SLOT"
     row.operator("affine_bake.apply_bake", text="On a Duplicate").assign = "DUPLICATE"
+    layout.operator("affine_bake.export_gltf", icon="EXPORT")
     _draw_last_stats(layout, settings)
     draw_light_field_section(layout, context)
 
