@@ -14,7 +14,10 @@ from .terminal import open_blend_safely, run_in_terminal
 def add_parser(sub) -> None:
     bake = sub.add_parser("bake", help="bake a material of an object into textures")
     bake.add_argument("blend", nargs="?", help=".blend file (omit inside `blender -b FILE -c`)")
-    bake.add_argument("--object", required=True, help="name of the mesh object")
+    bake.add_argument("--object", action="append", default=[],
+                      help="name of the mesh object (several: one job, OUT/<object>/ each)")
+    bake.add_argument("--all", action="store_true",
+                      help="bake every mesh object with a material, each into OUT/<object>/")
     bake.add_argument("--material", help="material to bake (default: the active one)")
     bake.add_argument("--target", default="emit", help='emit, pbr, or "Node Name:Input Name"')
     bake.add_argument("--resolution", default="auto", help="texture size N (N×N) or auto")
@@ -74,11 +77,11 @@ def checked(request):
     return request
 
 
-def request_from_args(args: argparse.Namespace):
+def request_from_args(args: argparse.Namespace, name: str):
     from ..jobs.texture import BakeRequest
 
     return checked(BakeRequest(
-        object_name=args.object, material=args.material, target=args.target,
+        object_name=name, material=args.material, target=args.target,
         resolution=parse_resolution(args.resolution), tolerance=args.tolerance,
         method=args.method, samples=args.samples, max_depth=args.max_depth,
         max_regions=args.max_regions, margin=args.margin,
@@ -106,11 +109,16 @@ def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
     """The `bake` command: exit 0 on success, 2 on bad input, 1 on failure."""
     from ..jobs.texture import BakeInputError, TextureBakeJob
 
+    if not (args.object or args.all):
+        raise BadInput("bake: give --object NAME (several times for several objects) or --all")
     if not blend_already_open:
         if not args.blend:
             raise BadInput("bake: give the .blend file to open")
         open_blend_safely(args.blend)
-    request = request_from_args(args)
+    objects = _objects(args)
+    if args.all or len(objects) > 1:
+        return _run_batch(args, objects)
+    request = request_from_args(args, objects[0])
     saved = _apply_path(args) if args.apply else None
     gltf = _gltf_path(args)
     if gltf is not None and request.target == "pbr" and request.packing is None:
@@ -144,6 +152,53 @@ def _export(job, outcome, path: Path) -> None:
     except GltfExportError as exc:
         raise BadInput(str(exc)) from None
     print(f"  glTF: {path}")
+
+
+def _objects(args: argparse.Namespace) -> list[str]:
+    from ..jobs.batch import baked_objects
+
+    if args.all:
+        if args.object:
+            raise BadInput("give --object NAME (as often as needed) or --all, not both")
+        objects = baked_objects()
+        if not objects:
+            raise BadInput("--all: the file has no mesh object with a material")
+        return objects
+    return args.object
+
+
+def _run_batch(args: argparse.Namespace, objects: list[str]) -> int:
+    """Several objects: one job, each into OUT/<object>/ (--export-gltf names a folder for
+    <object>.glb files); exit 1 when any entry failed."""
+    from ..jobs.batch import BatchJob, entries_for
+
+    if args.apply:
+        raise BadInput("--apply takes one object; apply a batch's bakes one by one")
+    export = None
+    if args.export_gltf:
+        export = Path(args.export_gltf).resolve()
+        if export.suffix.lower() in (".glb", ".gltf"):
+            raise BadInput("with several objects, --export-gltf names a folder: each object "
+                           "goes to FOLDER/<object>.glb")
+        export.mkdir(parents=True, exist_ok=True)
+    template = request_from_args(args, objects[0])
+    if export is not None and template.target == "pbr" and template.packing is None:
+        template.packing = "gltf"
+    entries = entries_for(objects, template, template.out_dir,
+                          str(export) if export else None)
+    return run_batch(BatchJob(entries), args.quiet)
+
+
+def run_batch(job, quiet: bool) -> int:
+    """Run a BatchJob in the terminal and report each entry; 0 when all succeeded."""
+    outcome = run_in_terminal(job, quiet)
+    if outcome is None:
+        return EXIT_FAILURE
+    print(outcome.summary)
+    for entry in outcome.stats["entries"]:
+        line = entry["summary"] if entry["ok"] else f"FAILED: {entry['error']}"
+        print(f"  {entry['object']}: {line}")
+    return EXIT_OK if all(e["ok"] for e in outcome.stats["entries"]) else EXIT_FAILURE
 
 
 def _apply_path(args: argparse.Namespace) -> Path:

@@ -6,10 +6,10 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from . import bake, demo, extension, lightfield
+from . import bake, batch, demo, extension, lightfield
 from .errors import EXIT_BAD_INPUT, EXIT_FAILURE, BadInput
 
-COMMANDS = (demo, extension, bake, lightfield)
+COMMANDS = (demo, extension, bake, batch, lightfield)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -10,7 +10,8 @@ from .modal import ModalBakeOperator
 
 
 class AFFINE_BAKE_OT_bake_texture(ModalBakeOperator, bpy.types.Operator):
-    """Bake the material of the active mesh into textures with certified error bounds"""
+    """Bake the material of the active mesh (and of every other selected mesh, each into its
+    own subfolder) into textures with certified error bounds"""
 
     bl_idname = "affine_bake.bake_texture"
     bl_label = "Bake"
@@ -21,9 +22,17 @@ class AFFINE_BAKE_OT_bake_texture(ModalBakeOperator, bpy.types.Operator):
 
     @classmethod
     def make_job(cls, context):
+        """The active object's bake, or one batch of every selected mesh with a material
+        (the active one first), each into its own subfolder of the output folder."""
+        from ..jobs.batch import BatchJob
         from ..jobs.texture import TextureBakeJob
 
-        return TextureBakeJob.from_scene(context.scene, context.active_object)
+        active = context.active_object
+        others = [o for o in context.selected_objects if o is not active and o.type == "MESH"
+                  and any(s.material for s in o.material_slots)]
+        if not others:
+            return TextureBakeJob.from_scene(context.scene, active)
+        return BatchJob.from_scene(context.scene, [active, *others])
 
     def _store_outcome(self, settings, outcome) -> None:
         super()._store_outcome(settings, outcome)

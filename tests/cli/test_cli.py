@@ -24,4 +24,7 @@ def test_unknown_subcommand_is_bad_input(capsys):
 def test_bake_without_required_flags_is_bad_input(capsys):
     assert cli.main(["bake", "x.blend"]) == cli.EXIT_BAD_INPUT
     err = capsys.readouterr().err
-    assert "--object" in err and "Traceback" not in err
+    assert "--out" in err and "Traceback" not in err
+    assert cli.main(["bake", "x.blend", "--out", "o"]) == cli.EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "--object" in err and "--all" in err and "Traceback" not in err
