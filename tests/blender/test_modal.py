@@ -130,11 +130,13 @@ def test_texture_ticks_give_the_outcome_of_run(scene, tmp_path):
 def test_texture_cancel_at_a_random_tick_changes_nothing(scene, tmp_path):
     obj, _ = scenes.gradient_plane()
     out = tmp_path / "out"
-    ticks = len(_tick_to_end(_texture_job(obj, out)))  # a bake already in the folder
+    # in one process (jobs=1) a tick is one chunk, so every run has the same ticks; with
+    # workers a tick is a poll and their count varies with load (test_bake_jobs cancels those)
+    ticks = len(_tick_to_end(_texture_job(obj, out, jobs=1)))  # a bake already in the folder
     (out / "notes.txt").write_text("the user's")
     for seed in SEEDS:  # re-bake over it, with overwrite, and cancel part way
-        _cancel_at_random_tick(lambda: _texture_job(obj, out, overwrite=True), ticks, seed,
-                               scenes.scene_state, tmp_path)
+        _cancel_at_random_tick(lambda: _texture_job(obj, out, overwrite=True, jobs=1), ticks,
+                               seed, scenes.scene_state, tmp_path)
 
 
 def test_texture_failure_ends_with_one_error_and_no_images(scene, tmp_path):
