@@ -7,10 +7,10 @@ import json
 
 import bpy
 
-from .checks import PollReason
+from .checks import NeedsLastBake
 
 
-class AFFINE_BAKE_OT_apply_bake(PollReason, bpy.types.Operator):
+class AFFINE_BAKE_OT_apply_bake(NeedsLastBake, bpy.types.Operator):
     """Create a material from the last bake's maps and assign it"""
 
     bl_idname = "affine_bake.apply_bake"
@@ -23,14 +23,7 @@ class AFFINE_BAKE_OT_apply_bake(PollReason, bpy.types.Operator):
                ("DUPLICATE", "A Duplicate", "Assign it to a copy of the object and its mesh")],
         default="SLOT")
 
-    @classmethod
-    def poll_reason(cls, context) -> str | None:
-        reason = super().poll_reason(context)
-        if reason:
-            return reason
-        if not context.scene.affine_bake.last_stats:
-            return "Bake first: there is no baked texture to apply"
-        return None
+    nothing_text = "Bake first: there is no baked texture to apply"
 
     def execute(self, context):
         from ..blender.apply import ApplyError, apply_bake

@@ -20,3 +20,16 @@ class PollReason:
         if reason:
             cls.poll_message_set(reason)
         return reason is None
+
+
+class NeedsLastBake(PollReason):
+    """PollReason that also needs the last texture bake's figures on the scene."""
+
+    nothing_text = "Bake first: there is no baked texture"
+
+    @classmethod
+    def poll_reason(cls, context) -> str | None:
+        reason = super().poll_reason(context)
+        if reason:
+            return reason
+        return None if context.scene.affine_bake.last_stats else cls.nothing_text

@@ -8,10 +8,10 @@ import json
 import bpy
 from bpy_extras.io_utils import ExportHelper
 
-from .checks import PollReason
+from .checks import NeedsLastBake
 
 
-class AFFINE_BAKE_OT_export_gltf(PollReason, bpy.types.Operator, ExportHelper):
+class AFFINE_BAKE_OT_export_gltf(NeedsLastBake, bpy.types.Operator, ExportHelper):
     """Export the active object with the last bake's maps as a glTF binary (.glb)"""
 
     bl_idname = "affine_bake.export_gltf"
@@ -19,14 +19,7 @@ class AFFINE_BAKE_OT_export_gltf(PollReason, bpy.types.Operator, ExportHelper):
     filename_ext = ".glb"
     filter_glob: bpy.props.StringProperty(default="*.glb;*.gltf", options={"HIDDEN"})
 
-    @classmethod
-    def poll_reason(cls, context) -> str | None:
-        reason = super().poll_reason(context)
-        if reason:
-            return reason
-        if not context.scene.affine_bake.last_stats:
-            return "Bake first: there is no baked texture to export"
-        return None
+    nothing_text = "Bake first: there is no baked texture to export"
 
     def execute(self, context):
         from ..blender.gltf import GltfExportError, export_gltf

@@ -103,9 +103,13 @@ def test_the_operator_applies_and_undo_restores(scene, tmp_path):
     affine_bake.register()
     try:
         obj, mat = scenes.gradient_plane("ApplyUndo")
+        bpy.context.view_layer.objects.active = obj
+        bpy.context.scene.affine_bake.last_stats = ""
+        assert not bpy.ops.affine_bake.apply_bake.poll()  # nothing baked yet
+        assert not bpy.ops.affine_bake.export_gltf.poll()
         outcome = _bake(obj, tmp_path)
         bpy.context.scene.affine_bake.last_stats = outcome.stats_json
-        bpy.context.view_layer.objects.active = obj
+        assert bpy.ops.affine_bake.export_gltf.poll()
         names = {m.name for m in bpy.data.materials}
         bpy.ops.ed.undo_push(message="before apply")
         assert bpy.ops.affine_bake.apply_bake(assign="SLOT") == {"FINISHED"}
