@@ -53,7 +53,8 @@ def apply_bake(obj: bpy.types.Object, stats: dict, images: dict | None = None,
         raise ApplyError("Bake first: the last bake wrote no texture to apply")
     material = make_preview_material(
         original, baked, constants, stats.get("uv_map"), name=original.name + BAKED_SUFFIX,
-        packed=packed_inputs(stats, _data_image), directx=directx_normal(stats))
+        packed=packed_inputs(stats, _data_image), directx=directx_normal(stats),
+        interpolation="Linear")
     target = _duplicate(obj) if assign == "DUPLICATE" else obj
     slots = [i for i, slot in enumerate(target.material_slots) if slot.material == original]
     for i in slots:

@@ -14,6 +14,12 @@ from .materials import new_node_material
 
 PREVIEW_KEY = "affine_bake_preview"  # object custom property: original slot materials
 PREVIEW_SUFFIX = " (Affine Bake preview)"
+# EEVEE reads a Linear image through mipmaps and anisotropic filtering whose level comes
+# from screen-space UV derivatives; where they jump (the faces of a coarse, stretched mesh)
+# it averages a wide footprint and speckles sharp texture detail (docs/baking.md). Its
+# Cubic lookup reads the full-resolution image, as Cycles does, so the preview uses it;
+# the applied material keeps Linear, which Cycles renders texel for texel.
+PREVIEW_INTERPOLATION = "Cubic"
 
 
 class PreviewError(Exception):
@@ -66,13 +72,14 @@ def _load_image(path: str) -> bpy.types.Image:
 
 def make_preview_material(original, images: dict, constants: dict, uv_map: str | None = None,
                           *, name: str | None = None, packed: dict | None = None,
-                          directx: bool = False):
+                          directx: bool = False,
+                          interpolation: str = PREVIEW_INTERPOLATION):
     """A new material: Emission from the emit map, or a Principled BSDF fed by pbr maps,
     displaced (as bump, what EEVEE shows) by a baked height or displacement map. The
     original's unlinked Principled inputs keep their values; `packed` {input: (image,
     channel, invert)} feeds inputs from a packed map's channels through Separate Color
     (instead of their own maps); `directx`: the normal map has green down, flipped back for
-    the Normal Map node."""
+    the Normal Map node. `interpolation`: the image nodes' (PREVIEW_INTERPOLATION, below)."""
     mat, nt, out = new_node_material(name or (original.name if original else "Bake")
                                      + PREVIEW_SUFFIX)
     uv = nt.nodes.new("ShaderNodeUVMap")
@@ -80,7 +87,8 @@ def make_preview_material(original, images: dict, constants: dict, uv_map: str |
         uv.uv_map = uv_map
     if "emit" in images or "emit" in constants:
         shader = nt.nodes.new("ShaderNodeEmission")
-        _feed(nt, uv, shader.inputs["Color"], images.get("emit"), constants.get("emit"))
+        _feed(nt, uv, shader.inputs["Color"], images.get("emit"), constants.get("emit"),
+              interpolation)
         nt.links.new(shader.outputs["Emission"], out.inputs["Surface"])
         return mat
     bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
@@ -95,14 +103,15 @@ def make_preview_material(original, images: dict, constants: dict, uv_map: str |
             nmap = nt.nodes.new("ShaderNodeNormalMap")
             if uv_map:
                 nmap.uv_map = uv_map
-            _feed(nt, uv, nmap.inputs["Color"], images.get(key), constants.get(key))
+            _feed(nt, uv, nmap.inputs["Color"], images.get(key), constants.get(key),
+                  interpolation)
             if directx and key in images:
                 _flip_green(nt, nmap.inputs["Color"])
             nt.links.new(nmap.outputs["Normal"], socket)
         else:
-            _feed(nt, uv, socket, images.get(key), constants.get(key))
-    _feed_packed(nt, uv, bsdf, packed)
-    _wire_displacement(nt, uv, out, original, images, constants)
+            _feed(nt, uv, socket, images.get(key), constants.get(key), interpolation)
+    _feed_packed(nt, uv, bsdf, packed, interpolation)
+    _wire_displacement(nt, uv, out, original, images, constants, interpolation)
     return mat
 
 
@@ -122,12 +131,12 @@ def _copy_unlinked_inputs(original, bsdf) -> None:
         setattr(bsdf, prop, getattr(source, prop))
 
 
-def _feed_packed(nt, uv, bsdf, packed: dict) -> None:
+def _feed_packed(nt, uv, bsdf, packed: dict, interpolation: str) -> None:
     """Each input in `packed` from its channel of the packed image (1 - it when inverted)."""
     splits: dict = {}
     for key, (image, channel, invert) in packed.items():
         if image.name not in splits:
-            tex = _image_node(nt, image)
+            tex = _image_node(nt, image, interpolation)
             nt.links.new(uv.outputs["UV"], tex.inputs["Vector"])
             sep = nt.nodes.new("ShaderNodeSeparateColor")
             nt.links.new(tex.outputs["Color"], sep.inputs["Color"])
@@ -187,7 +196,8 @@ def directx_normal(stats: dict) -> bool:
     return split_tangent_target(target)[1] == "directx"
 
 
-def _wire_displacement(nt, uv, out, original, images: dict, constants: dict) -> None:
+def _wire_displacement(nt, uv, out, original, images: dict, constants: dict,
+                       interpolation: str) -> None:
     """A baked "Height" (the Displacement node's input) through a Displacement node with the
     original's Midlevel and Scale, or a baked world-space "Displacement" vector through a
     Vector Displacement node, into the Material Output's Displacement."""
@@ -197,13 +207,14 @@ def _wire_displacement(nt, uv, out, original, images: dict, constants: dict) -> 
         for name in ("Midlevel", "Scale"):
             if source is not None and not source.inputs[name].is_linked:
                 node.inputs[name].default_value = source.inputs[name].default_value
-        _feed(nt, uv, node.inputs["Height"], images.get("Height"), constants.get("Height"))
+        _feed(nt, uv, node.inputs["Height"], images.get("Height"), constants.get("Height"),
+              interpolation)
     elif "Displacement" in images or "Displacement" in constants:
         node = nt.nodes.new("ShaderNodeVectorDisplacement")
         node.space = "WORLD"
         node.inputs["Midlevel"].default_value = 0.0
         _feed(nt, uv, node.inputs["Vector"], images.get("Displacement"),
-              constants.get("Displacement"))
+              constants.get("Displacement"), interpolation)
     else:
         return
     nt.links.new(node.outputs["Displacement"], out.inputs["Displacement"])
@@ -221,17 +232,17 @@ def _original_displacement_node(original):
     return node if node.bl_idname == "ShaderNodeDisplacement" else None
 
 
-def _image_node(nt, image):
-    """An Image Texture node reading `image` bilinearly, clamped at the UV square's edges
-    (Repeat would blend the opposite edge into the border texels)."""
+def _image_node(nt, image, interpolation: str):
+    """An Image Texture node reading `image`, clamped at the UV square's edges (Repeat would
+    blend the opposite edge into the border texels)."""
     tex = nt.nodes.new("ShaderNodeTexImage")
-    tex.image, tex.interpolation, tex.extension = image, "Linear", "EXTEND"
+    tex.image, tex.interpolation, tex.extension = image, interpolation, "EXTEND"
     return tex
 
 
-def _feed(nt, uv_node, socket, image, constant) -> None:
+def _feed(nt, uv_node, socket, image, constant, interpolation: str) -> None:
     if image is not None:
-        tex = _image_node(nt, image)
+        tex = _image_node(nt, image, interpolation)
         nt.links.new(uv_node.outputs["UV"], tex.inputs["Vector"])
         nt.links.new(tex.outputs["Color"], socket)
         return
