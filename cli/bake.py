@@ -107,10 +107,10 @@ def _gltf_path(args: argparse.Namespace) -> Path | None:
 
 def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
     """The `bake` command: exit 0 on success, 2 on bad input, 1 on failure."""
-    from ..jobs.texture import BakeInputError, TextureBakeJob
-
     if not (args.object or args.all):
         raise BadInput("bake: give --object NAME (several times for several objects) or --all")
+    from ..jobs.texture import BakeInputError, TextureBakeJob
+
     if not blend_already_open:
         if not args.blend:
             raise BadInput("bake: give the .blend file to open")
