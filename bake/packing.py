@@ -183,9 +183,11 @@ def channel_errors(packed: Packed, bits: str) -> np.ndarray:
     return err
 
 
-def packed_payloads(paths: dict[str, Path], packed: Packed, bits: str, stats: dict) -> dict:
+def packed_payloads(paths: dict[str, Path], packed: Packed, bits: str, stats: dict,
+                    certified: bool = True) -> dict:
     """The files of a packed map: the image (PNG for 8/16 bits, EXR for half/float), the
-    bounds EXR (lo.* / hi.* per channel), the per-channel error EXR and the stats."""
+    bounds EXR (lo.* / hi.* per channel), the per-channel error EXR and the stats. From an
+    mc bake (`certified` False) the bounds are sample ranges: the figure is a spread."""
     names = CHANNELS[: packed.value.shape[-1]]
     err = channel_errors(packed, bits)
     if bits in ("8", "16"):
@@ -201,9 +203,9 @@ def packed_payloads(paths: dict[str, Path], packed: Packed, bits: str, stats: di
     channels = {}
     for k, (c, s) in enumerate(zip(names, packed.sources, strict=True)):
         e = err[..., k][covered]
-        channels[c] = {"source": s.describe(),
-                       "certified_max_error": float(e.max()) if e.size else None}
-    stats = {**stats, "bits": bits, "channels": channels,
+        key = "certified_max_error" if certified else "max_spread"
+        channels[c] = {"source": s.describe(), key: float(e.max()) if e.size else None}
+    stats = {**stats, "bits": bits, "certified": certified, "channels": channels,
              "files": {k: str(p) for k, p in paths.items()}}
     return {paths["image"]: image, paths["bounds"]: bounds, paths["errors"]: errors,
             paths["stats"]: json_safe(stats)}

@@ -404,7 +404,8 @@ class TextureBakeJob(SlicedJob):
         stats = {"packing": self.request.packing, "object": self.obj.name,
                  "material": self.material.name, "tolerance": self.request.tolerance,
                  "resolution": list(packed.value.shape[1::-1])}
-        payloads = packing.packed_payloads(paths, packed, self.request.bits_of("packed"), stats)
+        payloads = packing.packed_payloads(paths, packed, self.request.bits_of("packed"), stats,
+                                           certified=self.request.method != "mc")
         bake_outputs.write_atomic(payloads)
         self._packed = payloads[paths["stats"]]
 

@@ -133,3 +133,13 @@ def test_written_files_hold_the_packed_values_and_their_certificate(tmp_path, ma
         assert stats["channels"][c]["certified_max_error"] == pytest.approx(
             float(want[covered].max()), abs=1e-7)
     assert stats["channels"]["A"]["source"] == "1-roughness" and stats["bits"] == bits
+    assert stats["certified"] is True
+
+
+def test_packing_an_mc_bake_reports_spreads_not_certificates(tmp_path, maps):
+    p = packing.pack(packing.parse_packing("gltf"), maps)
+    paths = packing.packed_paths(tmp_path, "Mat_gltf_orm", "8")
+    payloads = packing.packed_payloads(paths, p, "8", {}, certified=False)
+    stats = payloads[paths["stats"]]
+    assert stats["certified"] is False
+    assert set(stats["channels"]["G"]) == {"source", "max_spread"}
