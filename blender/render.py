@@ -57,7 +57,11 @@ def side_by_side(scene, obj, images: dict, out_path: Path, uv_map: str | None = 
     original = obj.active_material
     try:
         cycles = render_to_array(scene, "CYCLES", cycles_samples)
-        preview.show_preview(obj, preview.make_preview_material(original, images, {}, uv_map))
+        # Closest: EEVEE's samples then point-sample the full-resolution texture, as Cycles'
+        # do, and cost no more than Linear (Cubic is as faithful but 80x slower in software
+        # GL on the demo's 4096² texture)
+        preview.show_preview(obj, preview.make_preview_material(original, images, {}, uv_map,
+                                                                interpolation="Closest"))
         eevee = render_to_array(scene, "BLENDER_EEVEE", eevee_samples)
     finally:
         if preview.has_preview_material(obj):
