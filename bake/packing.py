@@ -164,19 +164,18 @@ def _text(sources: list[Source]) -> str:
 
 # stored values and their certificate -----------------------------------------------------
 def stored(value: np.ndarray, bits: str) -> np.ndarray:
-    """The values a file of `bits` holds, read back as float64 (quantised PNG levels, or
-    half/float EXR)."""
+    """What a file of `bits` holds: uint8/uint16 PNG levels, or half/float EXR values."""
     if bits in ("8", "16"):
-        n = int(bits)
-        return pngio.quantize(value, n).astype(np.float64) / (2**n - 1)
-    dtype = np.float16 if bits == "half" else np.float32
-    return np.nan_to_num(value).astype(dtype).astype(np.float64)
+        return pngio.quantize(value, int(bits))
+    return value.astype(np.float16 if bits == "half" else np.float32)
 
 
-def channel_errors(packed: Packed, bits: str) -> np.ndarray:
-    """(H, W, K) certified error of the stored value of each channel: its distance to the
-    farther bound end (NaN off faces)."""
-    s = stored(packed.value, bits)
+def channel_errors(packed: Packed, levels: np.ndarray) -> np.ndarray:
+    """(H, W, K) certified error of each channel's stored value (`stored`'s levels): its
+    distance to the farther bound end (NaN off faces)."""
+    s = levels.astype(np.float64)
+    if levels.dtype.kind == "u":
+        s /= np.iinfo(levels.dtype).max
     with np.errstate(invalid="ignore"):
         err = np.maximum(s - packed.lo, packed.hi - s)
     err[packed.coverage <= 0.0] = np.nan
@@ -189,13 +188,12 @@ def packed_payloads(paths: dict[str, Path], packed: Packed, bits: str, stats: di
     bounds EXR (lo.* / hi.* per channel), the per-channel error EXR and the stats. From an
     mc bake (`certified` False) the bounds are sample ranges: the figure is a spread."""
     names = CHANNELS[: packed.value.shape[-1]]
-    err = channel_errors(packed, bits)
+    levels = stored(packed.value, bits)
+    err = channel_errors(packed, levels)
     if bits in ("8", "16"):
-        q = pngio.quantize(np.nan_to_num(packed.value), int(bits))
-        image = pngio.encode_png(q, srgb=False)
+        image = pngio.encode_png(levels, srgb=False)
     else:
-        dtype = np.float16 if bits == "half" else np.float32
-        image = {c: packed.value[..., k].astype(dtype) for k, c in enumerate(names)}
+        image = {c: levels[..., k] for k, c in enumerate(names)}
     bounds = {f"lo.{c}": packed.lo[..., k] for k, c in enumerate(names)}
     bounds.update({f"hi.{c}": packed.hi[..., k] for k, c in enumerate(names)})
     errors = {c: err[..., k].astype(np.float32) for k, c in enumerate(names)}

@@ -11,6 +11,8 @@ import bpy
 
 from .apply import Applied, ApplyError, apply_bake
 
+GLTF_SUFFIXES = (".glb", ".gltf")
+
 
 class GltfExportError(Exception):
     """The export cannot be made; the message says why and what to do."""
@@ -21,12 +23,7 @@ def export_gltf(obj: bpy.types.Object, stats: dict, path: str | Path,
     """Write `obj` with the bake of `stats` applied (from its PNG files) to `path` (.glb:
     one binary file, textures embedded; .gltf: JSON with embedded buffers and images).
     Written to a temporary name and renamed when complete."""
-    path = Path(path).resolve()
-    if path.suffix.lower() not in (".glb", ".gltf"):
-        raise GltfExportError(f"--export-gltf {path.name}: name a .glb or .gltf file")
-    if "udim" in stats:
-        raise GltfExportError("glTF has no UDIM tiles: bake one tile, or export each tile's "
-                              "texture yourself")
+    path = gltf_file(path)
     temp = path.with_name(f".{path.stem}.tmp{path.suffix}")
     with _applied(obj, stats) as done, _selected([done.object] + ([camera] if camera else [])):
         result = bpy.ops.export_scene.gltf(
@@ -38,6 +35,14 @@ def export_gltf(obj: bpy.types.Object, stats: dict, path: str | Path,
         temp.unlink(missing_ok=True)
         raise GltfExportError(f"Blender's glTF exporter did not write {path}")
     temp.replace(path)
+    return path
+
+
+def gltf_file(path: str | Path) -> Path:
+    """`path` resolved, GltfExportError unless it names a .glb or .gltf file."""
+    path = Path(path).resolve()
+    if path.suffix.lower() not in GLTF_SUFFIXES:
+        raise GltfExportError(f"--export-gltf {path.name}: name a .glb or .gltf file")
     return path
 
 

@@ -54,13 +54,17 @@ def inputs_from_stats(stats: dict, image_for) -> tuple[dict, dict]:
     gives a map's image datablock (or None)."""
     images, constants = {}, {}
     for stem, figures in (stats.get("maps") or {"emit": stats}).items():
-        target = figures.get("target") or "emit"
-        key = "emit" if target == "emit" else target.split(":", 1)[-1].split("@", 1)[0]
+        key = _input_key(figures.get("target") or "emit")
         if "constant" in figures:
             constants[key] = figures["constant"]
         elif (image := image_for(stem, figures)) is not None:
             images[key] = image
     return images, constants
+
+
+def _input_key(target: str) -> str:
+    """A map's key in make_preview_material: "emit", or the input of "Node:Input[@...]"."""
+    return "emit" if target == "emit" else target.split(":", 1)[-1].split("@", 1)[0]
 
 
 def _load_image(path: str) -> bpy.types.Image:
@@ -143,13 +147,16 @@ def _feed_packed(nt, uv, bsdf, packed: dict, interpolation: str) -> None:
             splits[image.name] = (tex, sep)
         tex, sep = splits[image.name]
         out = tex.outputs["Alpha"] if channel == 3 else sep.outputs[channel]
-        if invert:
-            one_minus = nt.nodes.new("ShaderNodeMath")
-            one_minus.operation = "SUBTRACT"
-            one_minus.inputs[0].default_value = 1.0
-            nt.links.new(out, one_minus.inputs[1])
-            out = one_minus.outputs["Value"]
-        nt.links.new(out, bsdf.inputs[key])
+        nt.links.new(_one_minus(nt, out) if invert else out, bsdf.inputs[key])
+
+
+def _one_minus(nt, socket):
+    """The output of a Math node computing 1 - `socket`."""
+    node = nt.nodes.new("ShaderNodeMath")
+    node.operation = "SUBTRACT"
+    node.inputs[0].default_value = 1.0
+    nt.links.new(socket, node.inputs[1])
+    return node.outputs["Value"]
 
 
 def _flip_green(nt, socket) -> None:
@@ -157,13 +164,9 @@ def _flip_green(nt, socket) -> None:
     link = socket.links[0]
     sep = nt.nodes.new("ShaderNodeSeparateColor")
     comb = nt.nodes.new("ShaderNodeCombineColor")
-    flip = nt.nodes.new("ShaderNodeMath")
-    flip.operation = "SUBTRACT"
-    flip.inputs[0].default_value = 1.0
     nt.links.new(link.from_socket, sep.inputs["Color"])
     nt.links.new(sep.outputs[0], comb.inputs[0])
-    nt.links.new(sep.outputs[1], flip.inputs[1])
-    nt.links.new(flip.outputs["Value"], comb.inputs[1])
+    nt.links.new(_one_minus(nt, sep.outputs[1]), comb.inputs[1])
     nt.links.new(sep.outputs[2], comb.inputs[2])
     nt.links.new(comb.outputs["Color"], socket)
 
@@ -183,8 +186,7 @@ def packed_inputs(stats: dict, load) -> dict:
         figures = maps.get(src.name) if src.name else None
         if figures is None or "constant" in figures:
             continue
-        key = figures.get("target", "").split(":", 1)[-1].split("@", 1)[0]
-        out[key] = (image, channel, src.invert)
+        out[_input_key(figures.get("target", ""))] = (image, channel, src.invert)
     return out
 
 

@@ -93,11 +93,14 @@ def request_from_args(args: argparse.Namespace, name: str):
 
 def _gltf_path(args: argparse.Namespace) -> Path | None:
     """The --export-gltf file, checked before any work."""
+    from ..blender.gltf import GltfExportError, gltf_file
+
     if not args.export_gltf:
         return None
-    path = Path(args.export_gltf).resolve()
-    if path.suffix.lower() not in (".glb", ".gltf"):
-        raise BadInput(f"--export-gltf {path.name}: name a .glb or .gltf file")
+    try:
+        path = gltf_file(args.export_gltf)
+    except GltfExportError as exc:
+        raise BadInput(str(exc)) from None
     if path.exists() and not args.overwrite:
         raise BadInput(f"{path} exists; pass --overwrite to replace it")
     if not path.parent.is_dir():
@@ -121,8 +124,8 @@ def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
     request = request_from_args(args, objects[0])
     saved = _apply_path(args) if args.apply else None
     gltf = _gltf_path(args)
-    if gltf is not None and request.target == "pbr" and request.packing is None:
-        request.packing = "gltf"  # the metallicRoughness texture glTF reads
+    if gltf is not None:
+        _pack_for_gltf(request)
     try:
         job = TextureBakeJob(request)
     except BakeInputError as exc:
@@ -142,6 +145,13 @@ def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
     if saved is not None:
         _apply(job, outcome, args.apply, saved)
     return EXIT_OK
+
+
+def _pack_for_gltf(request) -> None:
+    """A PBR bake exported to glTF packs glTF ORM (the metallicRoughness texture glTF
+    reads) unless the request packs otherwise."""
+    if request.target == "pbr" and request.packing is None:
+        request.packing = "gltf"
 
 
 def _export(job, outcome, path: Path) -> None:
@@ -170,6 +180,7 @@ def _objects(args: argparse.Namespace) -> list[str]:
 def _run_batch(args: argparse.Namespace, objects: list[str]) -> int:
     """Several objects: one job, each into OUT/<object>/ (--export-gltf names a folder for
     <object>.glb files); exit 1 when any entry failed."""
+    from ..blender.gltf import GLTF_SUFFIXES
     from ..jobs.batch import BatchJob, entries_for
 
     if args.apply:
@@ -177,13 +188,13 @@ def _run_batch(args: argparse.Namespace, objects: list[str]) -> int:
     export = None
     if args.export_gltf:
         export = Path(args.export_gltf).resolve()
-        if export.suffix.lower() in (".glb", ".gltf"):
+        if export.suffix.lower() in GLTF_SUFFIXES:
             raise BadInput("with several objects, --export-gltf names a folder: each object "
                            "goes to FOLDER/<object>.glb")
         export.mkdir(parents=True, exist_ok=True)
     template = request_from_args(args, objects[0])
-    if export is not None and template.target == "pbr" and template.packing is None:
-        template.packing = "gltf"
+    if export is not None:
+        _pack_for_gltf(template)
     entries = entries_for(objects, template, template.out_dir,
                           str(export) if export else None)
     return run_batch(BatchJob(entries), args.quiet)

@@ -38,7 +38,11 @@ class EntryResult:
     summary: str = ""
     out_dir: str | None = None
     gltf: str | None = None
-    outcome: JobOutcome | None = field(default=None, repr=False)
+    job: TextureBakeJob | None = field(default=None, repr=False)  # once it has run
+
+    @property
+    def outcome(self) -> JobOutcome | None:
+        return self.job.result() if self.job is not None else None
 
     def as_dict(self) -> dict:
         return {"object": self.name, "ok": self.error is None, "error": self.error,
@@ -94,7 +98,7 @@ class BatchJob(SlicedJob):
                 yield
             self._job = None
             outcome = job.result()
-            result.outcome, result.summary = outcome, outcome.summary
+            result.job, result.summary = job, outcome.summary
             result.error = outcome.error
             if result.error is None and entry.export_gltf:
                 result.gltf, result.error = _export(job, outcome, entry.export_gltf)
@@ -129,17 +133,12 @@ class BatchJob(SlicedJob):
         if self._job is not None:
             self._job.cancel()
         for result in self.results:
-            outcome = result.outcome
-            if outcome is None:
+            if result.job is None:
                 continue
-            for stats in (outcome.stats.get("maps") or {"": outcome.stats}).values():
-                for path in (stats.get("files") or {}).values():
-                    Path(path).unlink(missing_ok=True)
-            for path in ((outcome.stats.get("packed") or {}).get("files") or {}).values():
-                Path(path).unlink(missing_ok=True)
+            result.job.discard_written()
             if result.gltf:
                 Path(result.gltf).unlink(missing_ok=True)
-            for image in outcome.images.values():
+            for image in result.outcome.images.values():
                 if image is not None and image.name in bpy.data.images:
                     bpy.data.images.remove(image)
 

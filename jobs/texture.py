@@ -310,7 +310,7 @@ class TextureBakeJob(SlicedJob):
 
     def _failure(self, exc: Exception) -> JobOutcome | None:
         if isinstance(exc, (BakeInputError, ValueError, OSError)):
-            self._discard_written()
+            self.discard_written()
             return JobOutcome(error=str(exc))
         return None
 
@@ -319,11 +319,11 @@ class TextureBakeJob(SlicedJob):
         finished (a PBR set writes map by map) are removed again."""
         if self._job is not None:
             self._job.cancel()
-        self._discard_written()
+        self.discard_written()
 
-    def _discard_written(self) -> None:
-        """Remove the files of the maps this job finished (a failed or cancelled PBR set
-        leaves no part of itself in the output folder)."""
+    def discard_written(self) -> None:
+        """Remove the files of the maps this job finished and its packed map (a failed or
+        cancelled PBR set, or a cancelled batch, leaves no part of it in the output folder)."""
         for res in self._results.values():
             for path in res.files.values():
                 Path(path).unlink(missing_ok=True)
@@ -387,8 +387,7 @@ class TextureBakeJob(SlicedJob):
         return JobOutcome(summary=_summary(stats), stats=stats, images=images)
 
     def _write_packed(self) -> None:
-        """Pack the finished maps' files (read back) into the packed map and write it whole;
-        a map without files (no output folder) packs from memory."""
+        """Pack the finished maps' files (read back) into the packed map and write it whole."""
         if self.request.out_dir is None:
             raise BakeInputError("--pack needs an output folder (--out) to write the packed map")
         maps = self._unlinked_inputs()
@@ -455,10 +454,8 @@ def _light(result):
 
 def _map_data(result) -> packing.MapData:
     """A finished map as packing reads it: its texture and bounds EXR read back (the files
-    are the certificate), or its arrays when it wrote none."""
+    are the certificate)."""
     files = result.files
-    if not files.get("texture"):
-        return packing.MapData(result.value, result.lo, result.hi, result.coverage)
     tex, bounds = bake_outputs.read_exr(files["texture"]), bake_outputs.read_exr(files["bounds"])
     names = bake_outputs.channel_names(3 if "lo.R" in bounds else 1)
     value = np.stack([tex[c] for c in "RGB"[: len(names)]], axis=-1)

@@ -204,14 +204,8 @@ def test_blender_cli_command_runs_on_the_open_file(scene, registered, tmp_path, 
 
 
 def test_pbr_set_bakes_linked_inputs_and_records_constants(scene, tmp_path):
-    obj, mat = scenes.gradient_plane("PBR")
+    obj, mat, bsdf = scenes.principled_plane("PBR")
     nt = mat.node_tree
-    emission = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeEmission")
-    source = emission.inputs["Color"].links[0].from_socket
-    bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
-    out = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
-    nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
-    nt.links.new(source, bsdf.inputs["Base Color"])
     rough = nt.nodes.new("ShaderNodeValue")
     rough.outputs[0].default_value = 0.35
     nt.links.new(rough.outputs[0], bsdf.inputs["Roughness"])
@@ -231,14 +225,10 @@ def test_pbr_set_bakes_linked_inputs_and_records_constants(scene, tmp_path):
 def test_pbr_set_bakes_the_material_outputs_displacement(scene, tmp_path, node_type, stem):
     """A Displacement node's linked Height is the "height" map; any other displacement
     (Vector Displacement here) the world-space "displacement" vector map."""
-    obj, mat = scenes.gradient_plane("PBRDisp")
+    obj, mat, bsdf = scenes.principled_plane("PBRDisp")
     nt = mat.node_tree
-    emission = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeEmission")
-    source = emission.inputs["Color"].links[0].from_socket
-    bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
+    source = bsdf.inputs["Base Color"].links[0].from_socket
     out = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
-    nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
-    nt.links.new(source, bsdf.inputs["Base Color"])
     disp = nt.nodes.new(node_type)
     disp.inputs["Scale"].default_value = 1.0  # varies beyond the tolerance: a map
     nt.links.new(source, disp.inputs["Height" if stem == "height" else "Vector"])

@@ -33,8 +33,9 @@ def gradient_plane(name: str = "Grad"):
     return obj, mat
 
 
-def pbr_plane(name: str = "Packed"):
-    """Base Color and Roughness from UV (Roughness = U), Metallic unlinked at 0.25."""
+def principled_plane(name: str):
+    """gradient_plane with a Principled BSDF into the output, its Base Color from the
+    gradient: (object, material, bsdf)."""
     obj, mat = gradient_plane(name)
     nt = mat.node_tree
     emission = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeEmission")
@@ -43,8 +44,14 @@ def pbr_plane(name: str = "Packed"):
     out = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
     nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
     nt.links.new(colour, bsdf.inputs["Base Color"])
-    sep = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeSeparateXYZ")
-    nt.links.new(sep.outputs["X"], bsdf.inputs["Roughness"])
+    return obj, mat, bsdf
+
+
+def pbr_plane(name: str = "Packed"):
+    """Base Color and Roughness from UV (Roughness = U), Metallic unlinked at 0.25."""
+    obj, mat, bsdf = principled_plane(name)
+    sep = next(n for n in mat.node_tree.nodes if n.bl_idname == "ShaderNodeSeparateXYZ")
+    mat.node_tree.links.new(sep.outputs["X"], bsdf.inputs["Roughness"])
     bsdf.inputs["Metallic"].default_value = 0.25
     return obj, mat
 
