@@ -668,36 +668,47 @@ def fold_flat_axes(grads: np.ndarray, a: np.ndarray, b: np.ndarray, flat: np.nda
 
 
 def _taylor_batch(grads: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple:
-    """`cell_taylor_lin` in chunks of TAYLOR_CHUNK: (m, v, g, rq), rq = (qlo, qhi, wlo, whi).
-    Axes narrower than FLAT_WIDTH on every piece of a chunk are folded away first
-    (`fold_flat_axes`): their gradient is the exact centre slope, the step's error is
-    added to the ranges (and the slope's reach to the range of noise - v)."""
+    """`cell_taylor_lin` per piece, in chunks of TAYLOR_CHUNK: (m, v, g, rq), rq = (qlo,
+    qhi, wlo, whi). A piece's axes narrower than FLAT_WIDTH are folded away first
+    (`fold_flat_axes`): their gradient is the exact centre slope, the step's error is added
+    to the ranges (and the slope's reach to the range of noise - v). Pieces are grouped by
+    the axes they fold, so a piece's form never depends on the others beside it (a bake
+    is the same on one process or many)."""
     dims, npiece = a.shape
     m = 0.5 * (a + b)
     v = np.empty(npiece)
     g = np.zeros((dims, npiece))
     rq = np.empty((4, npiece))
-    for s0 in range(0, npiece, TAYLOR_CHUNK):
-        sl = slice(s0, s0 + TAYLOR_CHUNK)
-        ca, cb, cg = a[:, sl], b[:, sl], grads[:, :, sl]
-        flat = np.all(cb - ca <= FLAT_WIDTH, axis=1)
-        flat[np.argmin(flat)] = False  # keep one axis
-        const = None
-        if flat.any():
-            cg, const, slope, err = fold_flat_axes(cg, ca, cb, flat)
-            reach = err + (0.5 * (cb[flat] - ca[flat]) * np.abs(slope)).sum(axis=0)
-            g[flat, sl] = slope
-            ca, cb = ca[~flat], cb[~flat]
-        live = np.flatnonzero(~flat)
-        cm, v[sl], cgrad, *ranges = cell_taylor_lin(cg, ca, cb, const)
-        m[live, sl], g[live, sl] = cm, cgrad
-        rq[:, sl] = ranges
-        if const is not None:
-            rq[0, sl] -= err
-            rq[1, sl] += err
-            rq[2, sl] -= reach
-            rq[3, sl] += reach
+    flat = b - a <= FLAT_WIDTH
+    every = np.flatnonzero(flat.all(axis=0))
+    flat[np.argmax(b - a, axis=0)[every], every] = False  # keep one axis: the widest
+    code = ((1 << np.arange(dims))[:, None] * flat).sum(axis=0)
+    for c in np.unique(code):  # a loop over the sets of folded axes (at most 2^dims)
+        ids = np.flatnonzero(code == c)
+        for s0 in range(0, ids.size, TAYLOR_CHUNK):
+            _taylor_chunk(grads, a, b, flat[:, ids[0]], ids[s0:s0 + TAYLOR_CHUNK], (m, v, g, rq))
     return m, v, g, rq
+
+
+def _taylor_chunk(grads, a, b, flat: np.ndarray, sl: np.ndarray, out: tuple) -> None:
+    """`_taylor_batch` for pieces `sl`, which fold the axes `flat`, into `out`."""
+    m, v, g, rq = out
+    ca, cb, cg = a[:, sl], b[:, sl], grads[:, :, sl]
+    const = None
+    if flat.any():
+        cg, const, slope, err = fold_flat_axes(cg, ca, cb, flat)
+        reach = err + (0.5 * (cb[flat] - ca[flat]) * np.abs(slope)).sum(axis=0)
+        g[np.ix_(flat, sl)] = slope
+        ca, cb = ca[~flat], cb[~flat]
+    live = ~flat
+    cm, v[sl], cgrad, *ranges = cell_taylor_lin(cg, ca, cb, const)
+    m[np.ix_(live, sl)], g[np.ix_(live, sl)] = cm, cgrad
+    rq[:, sl] = ranges
+    if const is not None:
+        rq[0, sl] -= err
+        rq[1, sl] += err
+        rq[2, sl] -= reach
+        rq[3, sl] += reach
 
 
 def _region_range(qlo: list[np.ndarray], qhi: list[np.ndarray], ok: np.ndarray) -> tuple:
@@ -790,10 +801,10 @@ def _region_range(qlo: list[np.ndarray], qhi: list[np.ndarray], ok: np.ndarray) 
     starts = np.concatenate(([0], np.cumsum(count)[:-1]))
     rlo = np.minimum.reduceat(v + rq[2], starts)
     rhi = np.maximum.reduceat(v + rq[3], starts)
+    mg = m + cell[:, piece]
+    centre = 0.5 * (blo + bhi)
     if npiece == k:  # one piece per region: the mean-value form at the centre
         lin = g
-        mg = m + cell[:, piece]
-        centre = 0.5 * (blo + bhi)
         shift = (lin * (mg - centre)).sum(axis=0)
         elo = v + rq[0] - shift
         ehi = v + rq[1] - shift
@@ -804,17 +815,18 @@ def _region_range(qlo: list[np.ndarray], qhi: list[np.ndarray], ok: np.ndarray) 
         plain = np.add.reduceat(g, starts, axis=1)
         with np.errstate(invalid="ignore", divide="ignore"):
             lin = np.where(wsum > 0.0, lin / np.where(wsum > 0.0, wsum, 1.0), plain / count)
-        one = count == 1
-        if one.any():  # a region of one piece takes the centre gradient exactly
-            sole = np.nonzero(one[reg])[0]
-            lin[:, reg[sole]] = g[:, sole]
-        centre = 0.5 * (blo + bhi)
         kp = lin[:, reg]
-        mg = m + cell[:, piece]
         base_p = v - (kp * (mg - centre[:, reg])).sum(axis=0)
         spread = (np.abs(g - kp) * h).sum(axis=0)
         elo = np.minimum.reduceat(base_p - spread + rq[0], starts)
         ehi = np.maximum.reduceat(base_p + spread + rq[1], starts)
+        sole = np.nonzero((count == 1)[reg])[0]
+        if sole.size:  # a region of one piece: the form above, whatever its batch holds
+            r = reg[sole]
+            lin[:, r] = g[:, sole]
+            shift = (g[:, sole] * (mg[:, sole] - centre[:, r])).sum(axis=0)
+            elo[r] = v[sole] + rq[0, sole] - shift
+            ehi[r] = v[sole] + rq[1, sole] - shift
     lo[idx] = np.maximum(scale * rlo - F32_SLACK, -bound)
     hi[idx] = np.minimum(scale * rhi + F32_SLACK, bound)
     slope[:, idx] = scale * lin

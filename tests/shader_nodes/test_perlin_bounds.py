@@ -287,7 +287,7 @@ def test_taylor_batch_folds_flat_axes_soundly(dims, flat, flat_width):
     cells = rng.integers(-1000, 1000, (dims, n))
     grads = perlin.cell_gradients(list(cells))
     a = rng.uniform(0.0, 0.8, (dims, n))
-    b = a + rng.uniform(0.0, 0.2, (dims, n))
+    b = a + rng.uniform(2 * perlin.FLAT_WIDTH, 0.2, (dims, n))  # live axes stay live
     axes = list(flat)
     b[axes] = a[axes] + flat_width
     m, v, g, rq = perlin._taylor_batch(grads, a, b)
@@ -311,6 +311,22 @@ def test_taylor_batch_folds_flat_axes_soundly(dims, flat, flat_width):
         res = val - v - (g * (f - m)).sum(axis=0)
         assert np.all(res >= rq[0] - 1e-12) and np.all(res <= rq[1] + 1e-12)
         assert np.all(val - v >= rq[2] - 1e-12) and np.all(val - v <= rq[3] + 1e-12)
+
+
+@pytest.mark.parametrize("dims", [2, 3, 4])
+def test_taylor_batch_gives_each_piece_the_same_form_in_any_batch(dims):
+    """A piece's form does not depend on the pieces beside it (which axes fold is decided
+    per piece), so tiles on workers bake the bytes of one process."""
+    rng = np.random.default_rng(dims)
+    n = 600
+    grads = perlin.cell_gradients(list(rng.integers(-1000, 1000, (dims, n))))
+    a = rng.uniform(0.0, 0.8, (dims, n))
+    b = a + rng.choice([0.0, 1e-3, 0.05, 0.2], (dims, n)) * rng.uniform(0.5, 1.0, (dims, n))
+    whole = perlin._taylor_batch(grads, a, b)
+    for part in (np.arange(0, n, 7), np.arange(n)[::-1][:50], np.array([3])):
+        alone = perlin._taylor_batch(grads[:, :, part], a[:, part], b[:, part])
+        for x, y in zip(whole, alone, strict=True):
+            assert np.array_equal(x[..., part], y)
 
 
 @pytest.mark.parametrize("method", METHODS)
