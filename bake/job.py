@@ -21,7 +21,7 @@ from ..shader_nodes.contract import UVSampler
 from . import outputs, tiles
 from .cluster import ClusterTiles
 from .errorplot import error_plot
-from .pool import WorkerPool, resolve_jobs
+from .pool import SharedWorkers, WorkerPool, resolve_jobs
 from .refine import Leaves, Refiner, RefineStats, corner_cover, grid_roots
 from .sliced import SlicedJob
 from .texels import (
@@ -127,14 +127,16 @@ class BakeJob(SlicedJob):
     worker processes (bake.pool), its chunk a poll of their progress; the leaves and so
     the texture are bit-identical to ``jobs`` 1. A refinement that would spend the
     evaluation budget is done in this process instead (the budget is shared by all roots).
-    ``worker_pids``: every worker process this job started.
+    ``worker_pids``: every worker process this job started; ``shared``: a SharedWorkers
+    pool to use (and leave running) instead of a pool of its own.
     """
 
     RUN_SLICE_S = 0.0  # bake_texture reports progress and polls cancel after every chunk
 
-    def __init__(self, sampler: UVSampler, settings: BakeSettings | None = None,
-                 **kw) -> None:
+    def __init__(self, sampler: UVSampler, settings: BakeSettings | None = None, *,
+                 shared: SharedWorkers | None = None, **kw) -> None:
         self.sampler = sampler
+        self._shared = shared
         self.settings = settings or BakeSettings(**kw)
         self.settings.check()
         sampler.set_texel_size(_bump_texel(self.settings))
@@ -154,6 +156,9 @@ class BakeJob(SlicedJob):
     def _work(self) -> Iterator[tuple[float, str]]:
         try:
             return (yield from self._stages())
+        except BaseException:  # an error, or cancel: a shared pool's work in hand stops too
+            self._stop_shared()
+            raise
         finally:
             self._close_pool()
 
@@ -273,7 +278,10 @@ class BakeJob(SlicedJob):
         return tiles.merge(results)
 
     def _workers(self, parts) -> WorkerPool | ClusterTiles:
-        if self._pool is None:
+        if self._pool is None and self._shared is not None:
+            self._pool = self._shared.pool(parts(), self.jobs)
+            self.worker_pids = list(self._shared.pids)
+        elif self._pool is None:
             self._pool = WorkerPool(parts(), self.jobs)
             self.worker_pids += self._pool.pids
         return self._pool
@@ -281,13 +289,20 @@ class BakeJob(SlicedJob):
     def _go_serial(self) -> None:
         """The budget binds: it is shared level by level by all roots, so the rest of the
         bake refines in this process (the result is that of jobs 1)."""
+        self._stop_shared()  # its workers are still refining this bake's tiles
         self._close_pool()
         self.jobs = 1
 
+    def _stop_shared(self) -> None:
+        if self._shared is not None and self._pool is not None:
+            self._shared.close()
+
     def _close_pool(self) -> None:
+        """Done with the pool: closed if it is this job's own, left running if shared."""
         if self._pool is not None:
             self._worker_peak = max(self._worker_peak, self._pool.peak_rss)
-            self._pool.close()
+            if self._shared is None or isinstance(self._pool, ClusterTiles):
+                self._pool.close()
             self._pool = None
 
     @staticmethod

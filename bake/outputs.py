@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..shader_nodes.udim import tokenized
 from . import pngio
 from .pngio import ROWS_PER_BLOCK
 
@@ -273,3 +274,37 @@ def json_safe(x):
     if isinstance(x, float) and not np.isfinite(x):
         return None
     return x
+
+
+def merge_tile_stats(per_tile: dict[int, dict]) -> dict:
+    """One map's stats over its UDIM tiles: the worst certified error and the summed texels
+    over the tolerance of all tiles, the largest tile size, every tile's warnings once,
+    the files as NAME.<UDIM>.EXT patterns, and each tile's own stats under "udim"."""
+    first_tile, first = next(iter(per_tile.items()))
+    tiles = list(per_tile.values())
+    errors = [t["certified_max_error"] for t in tiles if t.get("certified_max_error") is not None]
+    over = [t["pixels_over_tolerance"] for t in tiles if t.get("pixels_over_tolerance") is not None]
+    merged = {**first, "udim": {str(n): t for n, t in per_tile.items()},
+              "tiles": [int(n) for n in per_tile],
+              "files": {k: tokenized(p, first_tile) for k, p in first.get("files", {}).items()},
+              "resolution": [max(t["resolution"][0] for t in tiles),
+                             max(t["resolution"][1] for t in tiles)],
+              "wall_s": sum(t.get("wall_s", 0.0) for t in tiles),
+              "warnings": list(dict.fromkeys(w for t in tiles for w in t.get("warnings", [])))}
+    for key, values, combine in (("certified_max_error", errors, max),
+                                 ("pixels_over_tolerance", over, sum)):
+        if key in first:
+            merged[key] = combine(values) if values else None
+    if "channels" in first:  # a packed map: the worst of each channel over the tiles
+        merged["channels"] = {c: _worst_channel([t["channels"][c] for t in tiles])
+                              for c in first["channels"]}
+    return merged
+
+
+def _worst_channel(figures: list[dict]) -> dict:
+    out = dict(figures[0])
+    for key in ("certified_max_error", "max_spread"):
+        values = [f[key] for f in figures if f.get(key) is not None]
+        if key in out:
+            out[key] = max(values) if values else None
+    return out

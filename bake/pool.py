@@ -75,7 +75,26 @@ class WorkerPool:
             self.close()
             raise
         self.pids = [p.pid for p in self._procs]
+        self.size = workers
         self._ready: set[int] = set()
+        self._payload = payload
+        self._generation = 0  # of the sampler tiles are refined with
+        self._loaded = [0] * workers  # the generation each worker holds
+
+    def load(self, parts: tuple) -> None:
+        """Refine the next tiles with the sampler `parts` describes: each worker rebuilds
+        it before its next tile (a pool serves a PBR set's maps, UDIM tiles and a batch's
+        objects in turn, started once)."""
+        payload = pickle.dumps(parts, protocol=pickle.HIGHEST_PROTOCOL)
+        if payload != self._payload:
+            self._payload = payload
+            self._generation += 1
+
+    def _send(self, w: int, tile: Tile) -> None:
+        if self._loaded[w] != self._generation:
+            self._conns[w].send(("load", self._payload))
+            self._loaded[w] = self._generation
+        self._conns[w].send(("tile", tile))
 
     def run(self, tiles: list[Tile]) -> Iterator[tuple[float, int]]:
         """Refine every tile; yields (settled area, region evaluations) summed over the
@@ -90,7 +109,7 @@ class WorkerPool:
                 if not queue:
                     break
                 busy[w] = queue.pop()
-                self._conns[w].send(tiles[busy[w]])
+                self._send(w, tiles[busy[w]])
             for w in self._wait():
                 kind, tile, body = self._receive(w, busy.get(w))
                 if kind == "ready":
@@ -157,10 +176,38 @@ def _bare_main():
         sys.modules["__main__"] = main
 
 
+class SharedWorkers:
+    """One WorkerPool that several bakes use in turn (the maps of a PBR set, its UDIM tiles,
+    a batch's objects): started by the first bake that needs workers, loaded with each
+    bake's sampler, closed by its owner (and on any error or cancel, since a failed worker
+    has ended). ``pids``: every worker process it started."""
+
+    def __init__(self) -> None:
+        self._pool: WorkerPool | None = None
+        self.pids: list[int] = []
+
+    def pool(self, parts: tuple, workers: int) -> WorkerPool:
+        """The running pool loaded with `parts` (a new one if none runs or its size differs)."""
+        if self._pool is not None and self._pool.size != workers:
+            self.close()
+        if self._pool is None:
+            self._pool = WorkerPool(parts, workers)
+            self.pids += self._pool.pids
+        else:
+            self._pool.load(parts)
+        return self._pool
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
+
+
 # the worker side ------------------------------------------------------------------------
 def serve(conn, payload: bytes) -> None:
-    """A worker's life: rebuild the sampler, then refine the tiles it is sent until its
-    connection closes; an error is sent back and ends the worker."""
+    """A worker's life: rebuild the sampler, then refine the tiles it is sent (rebuilding
+    the sampler when another is loaded) until its connection closes; an error is sent back
+    and ends the worker."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C cancels through the parent
     _exit_with_parent()
     from ..shader_nodes.sampler import Sampler
@@ -170,10 +217,13 @@ def serve(conn, payload: bytes) -> None:
         conn.send(("ready", None))
         while True:
             try:
-                tile = conn.recv()
+                kind, body = conn.recv()
             except (EOFError, OSError):
                 return
-            result = tiles_mod.refine(sampler, tile,
+            if kind == "load":
+                sampler = Sampler.from_worker_parts(pickle.loads(body))
+                continue
+            result = tiles_mod.refine(sampler, body,
                                       lambda area, n: conn.send(("progress", (area, n))))
             conn.send(("done", result))
     except Exception as exc:  # sent to the parent, which raises it

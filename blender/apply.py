@@ -9,6 +9,7 @@ from pathlib import Path
 
 import bpy
 
+from .images import load_image, udim_files
 from .preview import directx_normal, inputs_from_stats, make_preview_material, packed_inputs
 
 BAKED_SUFFIX = " (baked)"
@@ -75,9 +76,9 @@ def _image(image, figures: dict, files: str):
 def _data_image(path: str, colour: bool = False) -> bpy.types.Image:
     """A baked file as an image: data maps Non-Color; a colour PNG is sRGB-encoded, a colour
     EXR linear (Blender's defaults for them)."""
-    if not Path(path).is_file():
+    if not udim_files(path):
         raise ApplyError(f"The baked texture {path} is missing: bake again")
-    image = bpy.data.images.load(path, check_existing=True)
+    image = load_image(path)
     if not colour:
         image.colorspace_settings.name = "Non-Color"
     return image

@@ -24,6 +24,7 @@ def export_gltf(obj: bpy.types.Object, stats: dict, path: str | Path,
     one binary file, textures embedded; .gltf: JSON with embedded buffers and images).
     Written to a temporary name and renamed when complete."""
     path = gltf_file(path)
+    refuse_udim(tuple(stats.get("udim_tiles") or (None,)))
     temp = path.with_name(f".{path.stem}.tmp{path.suffix}")
     with _applied(obj, stats) as done, _selected([done.object] + ([camera] if camera else [])):
         result = bpy.ops.export_scene.gltf(
@@ -44,6 +45,15 @@ def gltf_file(path: str | Path) -> Path:
     if path.suffix.lower() not in GLTF_SUFFIXES:
         raise GltfExportError(f"--export-gltf {path.name}: name a .glb or .gltf file")
     return path
+
+
+def refuse_udim(tiles: tuple) -> None:
+    """GltfExportError for a UDIM bake (`tiles` its tile numbers; (None,): one image)."""
+    if tiles != (None,):
+        raise GltfExportError(
+            f"glTF has no UDIM tiles, and this bake is tiled ({', '.join(map(str, tiles))}): "
+            "export the tiled textures as they are for an engine that reads UDIM, or move the "
+            "UVs into tile 1001 (0 to 1) and bake again for glTF")
 
 
 @contextlib.contextmanager

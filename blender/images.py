@@ -2,10 +2,40 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import bpy
 import numpy as np
 
 from ..bake.job import BakeResult
+from ..shader_nodes.udim import TOKEN
+
+
+def udim_files(path: str) -> list[Path]:
+    """The files a baked path names: itself if it exists, or every tile of a <UDIM> set."""
+    pattern = Path(path)
+    if TOKEN not in pattern.name:
+        return [pattern] if pattern.is_file() else []
+    head, _, tail = pattern.name.partition(TOKEN)
+    return sorted(pattern.parent.glob(f"{head}[0-9][0-9][0-9][0-9]{tail}"))
+
+
+def load_image(path: str) -> bpy.types.Image:
+    """A baked file as an image datablock (an existing one of that file reused); a path
+    with Blender's <UDIM> token loads every tile of the set as one tiled image."""
+    if TOKEN not in str(path):
+        return bpy.data.images.load(str(path), check_existing=True)
+    pattern = Path(path).resolve()
+    existing = next((i for i in bpy.data.images if i.source == "TILED"
+                     and Path(bpy.path.abspath(i.filepath)).resolve() == pattern), None)
+    if existing is not None:
+        return existing
+    tiles = udim_files(path)
+    if not tiles:
+        raise RuntimeError(f"no tile of {path} exists")
+    image = bpy.data.images.load(str(tiles[0]))
+    image.source = "TILED"  # Blender finds the other tiles and tokenises the path
+    return image
 
 
 def rgba(result: BakeResult, alpha: str = "coverage") -> np.ndarray:

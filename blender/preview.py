@@ -10,6 +10,7 @@ import json
 
 import bpy
 
+from .images import load_image
 from .materials import new_node_material
 
 PREVIEW_KEY = "affine_bake_preview"  # object custom property: original slot materials
@@ -69,7 +70,7 @@ def _input_key(target: str) -> str:
 
 def _load_image(path: str) -> bpy.types.Image:
     try:
-        return bpy.data.images.load(path, check_existing=True)
+        return load_image(path)
     except RuntimeError as exc:
         raise PreviewError(f"Cannot load the baked texture {path}: {exc}") from None
 

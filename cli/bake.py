@@ -130,6 +130,8 @@ def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:
         job = TextureBakeJob(request)
     except BakeInputError as exc:
         raise BadInput(str(exc)) from None
+    if gltf is not None:
+        _refuse_udim_gltf(job.tiles)
     outcome = run_in_terminal(job, args.quiet)
     if outcome is None:
         return EXIT_FAILURE
@@ -152,6 +154,15 @@ def _pack_for_gltf(request) -> None:
     reads) unless the request packs otherwise."""
     if request.target == "pbr" and request.packing is None:
         request.packing = "gltf"
+
+
+def _refuse_udim_gltf(tiles: tuple) -> None:
+    from ..blender.gltf import GltfExportError, refuse_udim
+
+    try:
+        refuse_udim(tiles)
+    except GltfExportError as exc:
+        raise BadInput(str(exc)) from None
 
 
 def _export(job, outcome, path: Path) -> None:

@@ -13,6 +13,7 @@ from pathlib import Path
 import bpy
 
 from ..bake import SlicedJob
+from ..bake.pool import SharedWorkers
 from ..shader_nodes.errors import BakeInputError
 from .base import JobOutcome, safe_name
 from .texture import BakeRequest, TextureBakeJob, request_from_scene
@@ -67,7 +68,8 @@ def baked_objects() -> list[str]:
 
 class BatchJob(SlicedJob):
     """The entries' TextureBakeJobs in turn (each made when its turn comes, so one entry's
-    bad input is that entry's failure); the outcome's stats["entries"] lists every entry."""
+    bad input is that entry's failure), all on one pool of worker processes; the outcome's
+    stats["entries"] lists every entry."""
 
     def __init__(self, entries: list[BatchEntry]) -> None:
         if not entries:
@@ -80,14 +82,21 @@ class BatchJob(SlicedJob):
         self.entries = entries
         self.results: list[EntryResult] = []
         self._job: TextureBakeJob | None = None
+        self.workers = SharedWorkers()
         self._begin()
 
     def _work(self):
+        try:
+            return (yield from self._entries())
+        finally:
+            self.workers.close()
+
+    def _entries(self):
         n = len(self.entries)
         for i, entry in enumerate(self.entries):
             result = EntryResult(entry.name, out_dir=entry.request.out_dir)
             try:
-                job = self._job = TextureBakeJob(entry.request)
+                job = self._job = TextureBakeJob(entry.request, self.workers)
             except BakeInputError as exc:
                 result.error = str(exc)
                 self.results.append(result)

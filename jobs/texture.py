@@ -19,8 +19,9 @@ import numpy as np
 from .. import api
 from ..bake import BakeJob, BakeSettings, SlicedJob, packing
 from ..bake import outputs as bake_outputs
-from ..bake.pool import resolve_jobs
-from ..shader_nodes import translate
+from ..bake.pool import SharedWorkers, resolve_jobs
+from ..blender.images import create_image, load_image
+from ..shader_nodes import translate, udim
 from ..shader_nodes.errors import BakeInputError
 from ..shader_nodes.nodes.bump import DIRECTX_SUFFIX, TANGENT_SUFFIX
 from .base import JobOutcome, check_out_folder, refuse_existing, safe_name
@@ -178,24 +179,29 @@ def layered_normal_warnings(material: bpy.types.Material) -> list[str]:
 
 class TextureBakeJob(SlicedJob):
     """One bake (a map, or every map of a PBR set), driven in time slices or run to the end
-    (bake.sliced.SlicedJob: step, run, cancel, result); it drives one BakeJob per map."""
+    (bake.sliced.SlicedJob: step, run, cancel, result); it drives one BakeJob per map and
+    UDIM tile, all on one pool of worker processes (`shared`: a batch's, else its own)."""
 
-    def __init__(self, request: BakeRequest) -> None:
+    def __init__(self, request: BakeRequest, shared: SharedWorkers | None = None) -> None:
         self.request = request
+        self.workers = shared or SharedWorkers()
+        self._owns_workers = shared is None
         request.validate(max_resolution=None)  # the memory check bounds the size
         self.obj = find_object(request.object_name)
         self.material = bake_material(self.obj, request.material)
         self.maps = self._map_targets()
         self.packing = self._packing()
         self.samplers = {stem: self._sampler(target) for stem, target in self.maps}
+        self.layout = udim.layout(next(iter(self.samplers.values())).data)
+        # the UDIM tiles baked one by one, or (None,): one image over [0, 1]^2
+        self.tiles: tuple = self.layout.tiles if self.layout.tiled else (None,)
         self._check_memory()
         self._check_out_dir()
-        self._index = 0  # maps done
         self._job: BakeJob | None = None
-        self._results: dict = {}
+        self._results: dict = {}  # (stem, tile) -> finished BakeResult
         self._constants: dict = {}
         self._constant_bounds: dict = {}
-        self._packed: dict | None = None  # the packed map's stats once written
+        self._packed: dict = {}  # tile -> the packed map's stats once written
         self._begin()
 
     @classmethod
@@ -267,46 +273,67 @@ class TextureBakeJob(SlicedJob):
 
     def _check_out_dir(self) -> None:
         out = self.request.out_dir
+        if out is None and self.tiles != (None,):
+            raise BakeInputError(
+                f'The UVs of "{self.obj.name}" span UDIM tiles '
+                f"{', '.join(map(str, self.tiles))}: a UDIM bake writes one file per tile, "
+                "so choose an output folder (--out)")
         if out is None:
             return
         path = Path(out)
         check_out_folder(path)
         if not self.request.overwrite:
-            refuse_existing(p for stem, _ in self.maps for p in
-                            bake_outputs.output_paths(path, self._file_stem(stem)).values())
+            refuse_existing(p for tile in self.tiles for stem, _ in self.maps for p in
+                            bake_outputs.output_paths(path, self._file_stem(stem, tile)).values())
             if self.packing is not None:
-                refuse_existing(self._packed_paths().values())
+                refuse_existing(p for tile in self.tiles for p in
+                                self._packed_paths(tile).values())
 
-    def _packed_paths(self) -> dict[str, Path]:
+    def _packed_paths(self, tile: int | None) -> dict[str, Path]:
         preset = self.request.packing.strip().lower()
         name = {"gltf": "gltf_orm", "unreal": "unreal_orm", "hdrp": "hdrp_mask"}.get(
             preset, "packed")
-        return packing.packed_paths(self.request.out_dir, self._file_stem(name),
+        return packing.packed_paths(self.request.out_dir, self._file_stem(name, tile),
                                     self.request.bits_of("packed"))
 
-    def _file_stem(self, stem: str) -> str:
-        return f"{safe_name(self.material.name)}_{stem}"
+    def _file_stem(self, stem: str, tile: int | None = None) -> str:
+        """MATERIAL_STEM, with .TILE for a UDIM tile (Blender's NAME.<UDIM>.EXT naming)."""
+        base = f"{safe_name(self.material.name)}_{stem}"
+        return base if tile is None else f"{base}.{tile}"
 
     # driving (bake.sliced.SlicedJob calls these) --------------------------------------
     def _work(self):
-        """A chunk of the map in hand per slice (one BakeJob per map); the outcome once every
-        map is done."""
-        for index, (stem, _) in enumerate(self.maps):
-            if not self._constant_map(stem):
-                job = self._job = BakeJob(self.samplers[stem], self._settings(stem))
-                while not job.step():
-                    self._show(index, stem)
-                    yield
-                self._show(index, stem)
-                self._results[stem] = _light(job.result())
-                self._job = None
-            self._index = index + 1
+        try:
+            return (yield from self._maps())
+        finally:
+            if self._owns_workers:
+                self.workers.close()
+
+    def _maps(self):
+        """A chunk of the map in hand per slice (one BakeJob per map and UDIM tile, tile by
+        tile, each tile's packed map once its maps are done); the outcome at the end."""
+        baked = [stem for stem, _ in self.maps if not self._constant_map(stem)]
+        units = [(stem, tile) for tile in self.tiles for stem in baked]
+        for index, (stem, tile) in enumerate(units):
+            sampler = self.samplers[stem] if tile is None else self.samplers[stem].for_tile(tile)
+            job = self._job = BakeJob(sampler, self._settings(stem, tile), shared=self.workers)
+            while not job.step():
+                self._show(index, len(units), stem, tile)
+                yield
+            self._show(index, len(units), stem, tile)
+            self._results[(stem, tile)] = _light(job.result())
+            self._job = None
+            if self.packing is not None and stem == baked[-1]:
+                self._write_packed(tile)
+        if not units and self.packing is not None:
+            for tile in self.tiles:
+                self._write_packed(tile)
         return self._finish()
 
-    def _show(self, index: int, stem: str) -> None:
-        share = 1.0 / len(self.maps)
-        self.progress = (index + self._job.progress) * share
-        self.message = f"{stem}: {self._job.message}" if len(self.maps) > 1 else self._job.message
+    def _show(self, index: int, count: int, stem: str, tile: int | None) -> None:
+        self.progress = (index + self._job.progress) / count
+        what = " ".join(([stem] if len(self.maps) > 1 else []) + ([f"tile {tile}"] if tile else []))
+        self.message = f"{what}: {self._job.message}" if what else self._job.message
 
     def _failure(self, exc: Exception) -> JobOutcome | None:
         if isinstance(exc, (BakeInputError, ValueError, OSError)):
@@ -330,27 +357,28 @@ class TextureBakeJob(SlicedJob):
         self._results.clear()
         self._discard_packed()
 
-    def _settings(self, stem: str) -> BakeSettings:
+    def _settings(self, stem: str, tile: int | None = None) -> BakeSettings:
         r = self.request
         bits = r.bits_of(stem)
-        return BakeSettings(resolution=self._resolution(stem), tolerance=r.tolerance,
+        return BakeSettings(resolution=self._resolution(stem, tile), tolerance=r.tolerance,
                             method=r.method, png_bits=16 if bits == "16" else 8,
                             half_float=bits == "half",
                             max_depth=r.max_depth, margin=r.margin, out_dir=r.out_dir,
-                            overwrite=r.overwrite, name=self._file_stem(stem),
+                            overwrite=r.overwrite, name=self._file_stem(stem, tile),
                             samples=r.samples, max_regions=r.max_regions, jobs=self.jobs,
                             scheduler=r.scheduler)
 
-    def _resolution(self, stem: str):
+    def _resolution(self, stem: str, tile: int | None):
         """The request's size; an auto-sized packed map takes the size of the first packed
-        map already baked (packed channels need one size)."""
+        map of its tile already baked (packed channels need one size)."""
         r = self.request
         if r.resolution != "auto" or self.packing is None:
             return r.resolution
         packed = {src.name for src in self.packing}
         if stem not in packed:
             return r.resolution
-        done = [res.stats["resolution"] for name, res in self._results.items() if name in packed]
+        done = [res.stats["resolution"] for (name, t), res in self._results.items()
+                if name in packed and t == tile]
         return tuple(done[0]) if done else r.resolution
 
     def _constant_map(self, stem: str) -> bool:
@@ -358,9 +386,9 @@ class TextureBakeJob(SlicedJob):
         recorded as one value, not a map (model no more than the scene needs)."""
         if self.request.target != "pbr" or self.request.method == "mc":
             return False
-        sampler = self.samplers[stem]
-        lo, hi = sampler.bounds(np.array([[0.0, 0.0]]), np.array([[1.0, 1.0]]),
-                                method=self.request.method)
+        top = np.max([udim.offset(t) for t in self.tiles if t is not None] or [(0, 0)], axis=0)
+        lo, hi = self.samplers[stem].bounds(np.zeros((1, 2)), top[None, :] + 1.0,
+                                            method=self.request.method)
         if np.isnan(lo).any() or np.any((hi - lo) / 2 > self.request.tolerance):
             return False
         self._constants[stem] = ((lo + hi) / 2).ravel().tolist()
@@ -369,77 +397,92 @@ class TextureBakeJob(SlicedJob):
 
     # results ------------------------------------------------------------------------
     def _finish(self) -> JobOutcome:
-        if self.packing is not None:
-            self._write_packed()
-        images = {stem: _create_image(res, f"{self._file_stem(stem)}")
-                  for stem, res in self._results.items()}
-        if self._packed is not None:
-            image = bpy.data.images.load(self._packed["files"]["image"], check_existing=True)
+        stats = self._stats()
+        images = {stem: _create_image(self._results[(stem, self.tiles[0])], figures,
+                                      self._file_stem(stem))
+                  for stem, figures in stats["maps"].items() if "constant" not in figures}
+        if self._packed:
+            image = load_image(stats["packed"]["files"]["image"])
             image.colorspace_settings.name = "Non-Color"
             images["packed"] = image
         if self.request.pack_images:
             for image in images.values():
                 image.pack()
         plot = next((res.files.get("error_plot") for res in self._results.values()), None)
-        if plot:
-            images["error_plot"] = bpy.data.images.load(plot, check_existing=True)
-        stats = self._stats()
+        if plot and self.tiles == (None,):
+            images["error_plot"] = load_image(plot)
         return JobOutcome(summary=_summary(stats), stats=stats, images=images)
 
-    def _write_packed(self) -> None:
-        """Pack the finished maps' files (read back) into the packed map and write it whole."""
+    def _write_packed(self, tile: int | None) -> None:
+        """Pack the tile's finished maps' files (read back) into its packed map and write it
+        whole."""
         if self.request.out_dir is None:
             raise BakeInputError("--pack needs an output folder (--out) to write the packed map")
         maps = self._unlinked_inputs()
         for stem, (lo, hi) in self._constant_bounds.items():
             maps[stem] = packing.MapData((lo + hi) / 2, lo, hi)
-        for stem, res in self._results.items():
-            maps[stem] = _map_data(res)
+        for (stem, t), res in self._results.items():
+            if t == tile:
+                maps[stem] = _map_data(res)
         try:
             packed = packing.pack(self.packing, maps)
         except packing.PackingError as exc:
             raise BakeInputError(str(exc)) from None
-        paths = self._packed_paths()
+        paths = self._packed_paths(tile)
         stats = {"packing": self.request.packing, "object": self.obj.name,
                  "material": self.material.name, "tolerance": self.request.tolerance,
                  "resolution": list(packed.value.shape[1::-1])}
         payloads = packing.packed_payloads(paths, packed, self.request.bits_of("packed"), stats,
                                            certified=self.request.method != "mc")
         bake_outputs.write_atomic(payloads)
-        self._packed = payloads[paths["stats"]]
+        self._packed[tile] = payloads[paths["stats"]]
 
     def _discard_packed(self) -> None:
-        if self._packed is not None:
-            for path in self._packed["files"].values():
+        for figures in self._packed.values():
+            for path in figures["files"].values():
                 Path(path).unlink(missing_ok=True)
-            self._packed = None
+        self._packed.clear()
+
+    def _over_tiles(self, per_tile: dict) -> dict:
+        """A map's stats (or the packed map's): its only tile's, or merged over its tiles."""
+        if self.tiles == (None,):
+            return per_tile[None]
+        return bake_outputs.merge_tile_stats(per_tile)
 
     def _stats(self) -> dict:
         targets = dict(self.maps)
-        maps = {stem: {**res.stats, "target": targets[stem]} for stem, res in
-                self._results.items()}
+        maps = {}
+        for stem, _ in self.maps:
+            per_tile = {t: r.stats for (s, t), r in self._results.items() if s == stem}
+            if per_tile:
+                maps[stem] = {**self._over_tiles(per_tile), "target": targets[stem]}
         for stem, value in self._constants.items():
             maps[stem] = {"constant": value, "target": targets[stem]}
-        if NORMAL_STEM in self._results:
+        if NORMAL_STEM in maps and "constant" not in maps[NORMAL_STEM]:
             normal = maps[NORMAL_STEM]
             normal["warnings"] = [*normal.get("warnings", []),
                                   *layered_normal_warnings(self.material)]
-        packed = {"packed": self._packed} if self._packed is not None else {}
+        packed = {"packed": self._over_tiles(self._packed)} if self._packed else {}
+        common = {"object": self.obj.name, "material": self.material.name,
+                  "uv_map": self.request.uv_map, **packed}
+        if self.tiles != (None,):
+            common["udim_tiles"] = list(self.tiles)
+        if self.layout.warnings():
+            common["warnings"] = self.layout.warnings()
         if self.request.target != "pbr":
-            return {**next(iter(maps.values())), **packed, "object": self.obj.name,
-                    "material": self.material.name, "uv_map": self.request.uv_map,
-                    "maps": maps}
+            only = next(iter(maps.values()))
+            warnings = [*only.get("warnings", []), *common.pop("warnings", [])]
+            return {**only, **common, "warnings": warnings, "maps": maps}
         bounded = [m for m in maps.values() if "constant" not in m]
         errors = [m["certified_max_error"] for m in bounded
                   if m.get("certified_max_error") is not None]
         return {
-            "target": "pbr", "object": self.obj.name, "material": self.material.name,
-            "method": self.request.method, "tolerance": self.request.tolerance,
+            "target": "pbr", "method": self.request.method, "tolerance": self.request.tolerance,
             "wall_s": time.perf_counter() - self._started, "maps": maps,
             "resolution": bounded[0]["resolution"] if bounded else [0, 0],
             "certified_max_error": max(errors) if errors else None,
             "pixels_over_tolerance": sum(m.get("pixels_over_tolerance") or 0 for m in bounded),
-            "uv_map": self.request.uv_map, **packed,
+            **common,
         }
 
 
@@ -464,13 +507,13 @@ def _map_data(result) -> packing.MapData:
     return packing.MapData(value, lo, hi, tex["A"])
 
 
-def _create_image(result, name: str):
-    from ..blender.images import create_image
-
-    texture = result.files.get("texture")
-    if texture:  # the saved EXR, so the datablock and the file are the same image
-        image = bpy.data.images.load(texture, check_existing=True)
-        if result.stats.get("colorspace") != "srgb":
+def _create_image(result, figures: dict, name: str):
+    """A map's image: its saved EXR (so the datablock and the file are the same image; all
+    tiles of a UDIM map as one tiled image), else the in-memory result's pixels."""
+    texture = figures.get("files", {}).get("texture")
+    if texture:
+        image = load_image(texture)
+        if figures.get("colorspace") != "srgb":
             image.colorspace_settings.name = "Non-Color"
         return image
     return create_image(result, name)

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..aa_core import RANGE_METHODS
-from . import ir, mesh
+from . import ir, mesh, udim
 from .contract import Bounds, Capabilities
 from .errors import UnsupportedOptionError
 from .mean_bounds import (
@@ -101,6 +101,14 @@ class Sampler:
                    target: str | None = None) -> Sampler:
         """A sampler over a plain graph and mesh, e.g. a JSON-stored graph."""
         return Sampler(graph, data, target)
+
+    def for_tile(self, tile: int) -> Sampler:
+        """This target over UDIM tile `tile` alone, its UVs shifted into [0, 1]^2
+        (udim.tile_data); named NAME.TILE."""
+        sampler = Sampler(self.graph, udim.tile_data(self.data, tile), self.target,
+                          f"{self.name}.{tile}")
+        sampler.simplify = self.simplify
+        return sampler
 
     @classmethod
     def worker_class(cls) -> type[Sampler]:

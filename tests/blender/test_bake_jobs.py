@@ -14,7 +14,7 @@ from affine_bake.bake import BakeJob, bake_texture, outputs, tiles
 from affine_bake.bake.pool import WorkerPool
 from affine_bake.bake.refine import grid_roots
 from affine_bake.jobs.texture import TextureBakeJob
-from affine_bake.tests.support import oracle
+from affine_bake.tests.support import oracle, scenes
 from affine_bake.tests.support.failing import FAILURE_TEXT, FailingSampler
 from affine_bake.tests.support.scenes import texture_request
 
@@ -126,3 +126,32 @@ def test_a_failing_worker_gives_one_error_and_leaves_no_process(scene):
     assert len(job.worker_pids) == 2 and gone(job.worker_pids)
     with pytest.raises(RuntimeError, match=FAILURE_TEXT):  # as in one process
         bake_texture(sampler, 32, tolerance=1 / 32, jobs=1)
+
+
+def test_a_pbr_set_and_its_udim_tiles_share_one_pool_with_the_bytes_of_one_process(
+        scene, tmp_path):
+    obj, mat = scenes.udim_plane(tiles=(1001, 1002))
+    nt = mat.node_tree
+    emission = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeEmission")
+    noise = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeTexNoise")
+    noise.inputs["Detail"].default_value = 4.0  # enough work for tiles on the workers
+    bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
+    nt.links.new(emission.inputs["Color"].links[0].from_socket, bsdf.inputs["Base Color"])
+    nt.links.new(noise.outputs["Fac"], bsdf.inputs["Roughness"])
+    out = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
+    nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
+    stats = {}
+    for jobs in (1, 2):
+        job = TextureBakeJob(texture_request(obj, tmp_path / f"j{jobs}", target="pbr",
+                                             jobs=jobs, tolerance=1 / 128, margin=0))
+        outcome = job.run()
+        assert outcome.error is None, outcome.error
+        stats[jobs] = outcome.stats
+        if jobs == 2:  # four bakes (2 maps x 2 tiles) on one pool of two workers
+            assert len(job.workers.pids) == 2 and gone(job.workers.pids)
+            assert all(t["workers"]["tiled"] for m in stats[2]["maps"].values()
+                       for t in m["udim"].values())
+    for stem in ("base_color", "roughness"):
+        for tile in ("1001", "1002"):
+            one, two = (stats[j]["maps"][stem]["udim"][tile]["files"]["texture"] for j in (1, 2))
+            assert open(one, "rb").read() == open(two, "rb").read(), (stem, tile)

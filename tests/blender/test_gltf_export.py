@@ -28,40 +28,14 @@ def _glb_json(path) -> dict:
     return json.loads(data[20:20 + n])
 
 
-def _noise_sphere():
-    """A UV sphere whose emission is a Noise texture's colour (seams, curvature, detail)."""
-    obj = oracle.add_uv_sphere()
-    mat, colour = oracle.emission_material("GltfNoise")
-    noise = mat.node_tree.nodes.new("ShaderNodeTexNoise")
-    noise.inputs["Scale"].default_value = 4.0
-    mat.node_tree.links.new(noise.outputs["Color"], colour)
-    obj.data.materials.append(mat)
-    return obj, mat
-
-
-def _camera_and_film(scene):
-    cam = bpy.data.objects.new("GltfCam", bpy.data.cameras.new("GltfCam"))
-    scene.collection.objects.link(cam)
-    cam.location = (0.0, -3.2, 1.1)
-    cam.rotation_euler = (1.25, 0.0, 0.0)
-    scene.camera = cam
-    scene.render.resolution_x, scene.render.resolution_y = W, H
-    scene.render.resolution_percentage = 100
-    scene.view_settings.view_transform = "Standard"
-    scene.view_settings.look = "None"
-    scene.world = None  # a black background, as the three.js page's
-    scene.render.filter_size = 0.75  # about the pixel footprint of 4x MSAA
-    return cam
-
-
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
     """One bake, its export and both renders, shared by the tests of this module."""
     tmp = tmp_path_factory.mktemp("gltf")
     oracle.reset_scene()
     scene = bpy.context.scene
-    obj, mat = _noise_sphere()
-    cam = _camera_and_film(scene)
+    obj, mat = scenes.noise_sphere()
+    cam = scenes.gltf_camera(scene, W, H)
     outcome = jobs.TextureBakeJob(scenes.texture_request(
         obj, tmp / "bake", resolution=256, tolerance=1 / 64)).run()
     assert outcome.error is None, outcome.error

@@ -179,7 +179,7 @@ PBR_SCRIPT = textwrap.dedent("""
     job = jobs.TextureBakeJob(jobs.BakeRequest(object_name=obj.name, target="pbr",
                                                resolution=64, out_dir=out, margin=2))
     assert [stem for stem, _ in job.maps] == ["base_color", "roughness"], job.maps
-    while job._index < 1:  # until the first map is baked and its files written
+    while len(job._results) < 1:  # until the first map is baked and its files written
         job.step(0.0)
     written = sorted(os.listdir(out))
     if mode == "full":

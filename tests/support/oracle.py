@@ -87,6 +87,40 @@ def bake_emit(
     return pixels.reshape(height, width, 4)[..., :3].copy()
 
 
+def bake_emit_udim(obj: bpy.types.Object, tiles: list[int], resolution: int,
+                   folder) -> dict[int, np.ndarray]:
+    """Cycles' EMIT bake of `obj` into a tiled image with `tiles` (resolution² each), as
+    {tile: (H, W, 3) float32, row 0 at v = 0}; the tiles pass through EXR files in
+    `folder` (Blender reads and writes tiled images as files)."""
+    from affine_bake.bake.outputs import read_exr, write_exr
+
+    blank = np.zeros((resolution, resolution), np.float32)
+    for tile in tiles:
+        write_exr(folder / f"_oracle_in.{tile}.exr", dict.fromkeys("RGBA", blank))
+    material = obj.active_material
+    setup_cycles(bpy.context.scene)
+    _only_selected(obj)
+    image = bpy.data.images.load(str(folder / f"_oracle_in.{tiles[0]}.exr"))
+    image.source = "TILED"
+    nodes = material.node_tree.nodes
+    previous_active, tex = nodes.active, nodes.new("ShaderNodeTexImage")
+    tex.image, nodes.active = image, tex
+    try:
+        bpy.ops.object.bake(type="EMIT", use_clear=True, margin=0)
+        image.filepath_raw = str(folder / "_oracle_out.<UDIM>.exr")
+        image.file_format = "OPEN_EXR"
+        image.save()
+    finally:
+        nodes.remove(tex)
+        nodes.active = previous_active
+        bpy.data.images.remove(image)
+    out = {}
+    for tile in tiles:
+        planes = read_exr(folder / f"_oracle_out.{tile}.exr")
+        out[tile] = np.stack([planes[c] for c in "RGB"], axis=-1)
+    return out
+
+
 def bake_coverage(obj: bpy.types.Object, resolution: int = 64) -> np.ndarray:
     """(H, W) bool: texels whose centre lies on a face, from a bake of constant emission 1."""
     mat, nt, out = new_node_material("_affine_bake_coverage")

@@ -33,6 +33,74 @@ def gradient_plane(name: str = "Grad"):
     return obj, mat
 
 
+UDIM_TILES = (1001, 1002, 1011)
+
+
+def udim_plane(name: str = "Udim", tiles=UDIM_TILES, inset: float = 0.1):
+    """One quad per UDIM tile (side by side in space), its UVs the tile's square less
+    `inset` on each side, with a noisy gradient of UV as emission (UV reaches 2)."""
+    import bmesh
+
+    from affine_bake.shader_nodes import udim
+
+    me = bpy.data.meshes.new(name)
+    bm = bmesh.new()
+    layer = bm.loops.layers.uv.new("UVMap")
+    corners = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    for tile in tiles:
+        i, j = udim.offset(tile)
+        face = bm.faces.new([bm.verts.new((i + x, j + y, 0.0)) for x, y in corners])
+        for loop, (x, y) in zip(face.loops, corners, strict=True):
+            loop[layer].uv = (i + inset + (1 - 2 * inset) * x, j + inset + (1 - 2 * inset) * y)
+    bm.to_mesh(me)
+    bm.free()
+    obj = bpy.data.objects.new(name, me)
+    bpy.context.scene.collection.objects.link(obj)
+    mat, colour = oracle.emission_material(name)
+    nt = mat.node_tree
+    coords = nt.nodes.new("ShaderNodeTexCoord")
+    noise = nt.nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = 1.5
+    noise.inputs["Detail"].default_value = 1.0
+    mix = nt.nodes.new("ShaderNodeMix")
+    mix.data_type = "RGBA"
+    mix.inputs["Factor"].default_value = 0.5
+    nt.links.new(coords.outputs["UV"], noise.inputs["Vector"])
+    nt.links.new(coords.outputs["UV"], sock(mix.inputs, "A_Color"))
+    nt.links.new(noise.outputs["Color"], sock(mix.inputs, "B_Color"))
+    nt.links.new(sock(mix.outputs, "Result_Color"), colour)
+    me.materials.append(mat)
+    return obj, mat
+
+
+def noise_sphere():
+    """A UV sphere whose emission is a Noise texture's colour (seams, curvature, detail)."""
+    obj = oracle.add_uv_sphere()
+    mat, colour = oracle.emission_material("GltfNoise")
+    noise = mat.node_tree.nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = 4.0
+    mat.node_tree.links.new(noise.outputs["Color"], colour)
+    obj.data.materials.append(mat)
+    return obj, mat
+
+
+def gltf_camera(scene, width: int, height: int):
+    """A camera on the noise sphere and a film as the three.js page renders (black world,
+    Standard view, about 4x MSAA's pixel footprint)."""
+    cam = bpy.data.objects.new("GltfCam", bpy.data.cameras.new("GltfCam"))
+    scene.collection.objects.link(cam)
+    cam.location = (0.0, -3.2, 1.1)
+    cam.rotation_euler = (1.25, 0.0, 0.0)
+    scene.camera = cam
+    scene.render.resolution_x, scene.render.resolution_y = width, height
+    scene.render.resolution_percentage = 100
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.world = None  # a black background, as the three.js page's
+    scene.render.filter_size = 0.75  # about the pixel footprint of 4x MSAA
+    return cam
+
+
 def principled_plane(name: str):
     """gradient_plane with a Principled BSDF into the output, its Base Color from the
     gradient: (object, material, bsdf)."""
