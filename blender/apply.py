@@ -10,7 +10,13 @@ from pathlib import Path
 import bpy
 
 from .images import load_image, udim_files
-from .preview import directx_normal, inputs_from_stats, make_preview_material, packed_inputs
+from .preview import (
+    APPLIED_INTERPOLATION,
+    directx_normal,
+    inputs_from_stats,
+    make_preview_material,
+    packed_inputs,
+)
 
 BAKED_SUFFIX = " (baked)"
 ASSIGN = ("SLOT", "DUPLICATE")
@@ -55,7 +61,7 @@ def apply_bake(obj: bpy.types.Object, stats: dict, images: dict | None = None,
     material = make_preview_material(
         original, baked, constants, stats.get("uv_map"), name=original.name + BAKED_SUFFIX,
         packed=packed_inputs(stats, _data_image), directx=directx_normal(stats),
-        interpolation="Linear")
+        interpolation=APPLIED_INTERPOLATION)
     target = _duplicate(obj) if assign == "DUPLICATE" else obj
     slots = [i for i, slot in enumerate(target.material_slots) if slot.material == original]
     for i in slots:

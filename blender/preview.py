@@ -18,9 +18,12 @@ PREVIEW_SUFFIX = " (Affine Bake preview)"
 # EEVEE reads a Linear image through mipmaps and anisotropic filtering whose level comes
 # from screen-space UV derivatives; where they jump (the faces of a coarse, stretched mesh)
 # it averages a wide footprint and speckles sharp texture detail (docs/baking.md). Its
-# Cubic lookup reads the full-resolution image, as Cycles does, so the preview uses it;
-# the applied material keeps Linear, which Cycles renders texel for texel.
+# Cubic lookup reads the full-resolution image, as Cycles does, so the preview uses it.
 PREVIEW_INTERPOLATION = "Cubic"
+# The applied material: a Material Output for EEVEE (which takes it over an "All" one) read
+# Cubic, and the active "All" one read Linear, which Cycles renders texel for texel and the
+# glTF exporter (which reads only an active "All" output) exports.
+APPLIED_INTERPOLATION = {"EEVEE": PREVIEW_INTERPOLATION, "ALL": "Linear"}
 
 
 class PreviewError(Exception):
@@ -78,15 +81,31 @@ def _load_image(path: str) -> bpy.types.Image:
 def make_preview_material(original, images: dict, constants: dict, uv_map: str | None = None,
                           *, name: str | None = None, packed: dict | None = None,
                           directx: bool = False,
-                          interpolation: str = PREVIEW_INTERPOLATION):
+                          interpolation: str | dict[str, str] = PREVIEW_INTERPOLATION):
     """A new material: Emission from the emit map, or a Principled BSDF fed by pbr maps,
     displaced (as bump, what EEVEE shows) by a baked height or displacement map. The
     original's unlinked Principled inputs keep their values; `packed` {input: (image,
     channel, invert)} feeds inputs from a packed map's channels through Separate Color
     (instead of their own maps); `directx`: the normal map has green down, flipped back for
-    the Normal Map node. `interpolation`: the image nodes' (PREVIEW_INTERPOLATION, below)."""
+    the Normal Map node. `interpolation`: the image nodes' (PREVIEW_INTERPOLATION, below),
+    or {output target: interpolation}: one Material Output per target (EEVEE, CYCLES,
+    ALL), each fed by its own image nodes; the last is the active one."""
     mat, nt, out = new_node_material(name or (original.name if original else "Bake")
                                      + PREVIEW_SUFFIX)
+    per_engine = interpolation if isinstance(interpolation, dict) else {"ALL": interpolation}
+    for index, (target, interp) in enumerate(per_engine.items()):
+        if index:
+            out = nt.nodes.new("ShaderNodeOutputMaterial")
+            out.location = (0.0, -400.0 * index)
+        out.target = target
+        _shade(nt, out, original, images, constants, uv_map, packed or {}, directx, interp)
+    out.is_active_output = True
+    return mat
+
+
+def _shade(nt, out, original, images, constants, uv_map, packed: dict, directx: bool,
+           interpolation: str) -> None:
+    """make_preview_material's nodes into Material Output `out`."""
     uv = nt.nodes.new("ShaderNodeUVMap")
     if uv_map:
         uv.uv_map = uv_map
@@ -95,11 +114,10 @@ def make_preview_material(original, images: dict, constants: dict, uv_map: str |
         _feed(nt, uv, shader.inputs["Color"], images.get("emit"), constants.get("emit"),
               interpolation)
         nt.links.new(shader.outputs["Emission"], out.inputs["Surface"])
-        return mat
+        return
     bsdf = nt.nodes.new("ShaderNodeBsdfPrincipled")
     nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
     _copy_unlinked_inputs(original, bsdf)
-    packed = packed or {}
     for key in set(images) | set(constants):
         socket = bsdf.inputs.get(key)
         if socket is None or key in packed:
@@ -117,7 +135,6 @@ def make_preview_material(original, images: dict, constants: dict, uv_map: str |
             _feed(nt, uv, socket, images.get(key), constants.get(key), interpolation)
     _feed_packed(nt, uv, bsdf, packed, interpolation)
     _wire_displacement(nt, uv, out, original, images, constants, interpolation)
-    return mat
 
 
 def _copy_unlinked_inputs(original, bsdf) -> None:

@@ -63,6 +63,32 @@ def test_apply_to_the_slot_wires_every_map_and_keeps_the_original(scene, tmp_pat
     assert bsdf.inputs["Metallic"].default_value == pytest.approx(0.25)  # unlinked: kept
 
 
+def _upstream_images(socket) -> list:
+    """The Image Texture nodes that feed `socket`, through any nodes."""
+    found = []
+    for link in socket.links:
+        node = link.from_node
+        if node.bl_idname == "ShaderNodeTexImage":
+            found.append(node)
+        for sock in node.inputs:
+            found += _upstream_images(sock)
+    return found
+
+
+def test_applied_material_reads_the_maps_as_each_engine_renders_them_faithfully(scene,
+                                                                               tmp_path):
+    obj, _ = scenes.pbr_plane("ApplyEngines")
+    outcome = _bake(obj, tmp_path, target="pbr", packing="gltf")
+    nodes = apply_bake(obj, outcome.stats, outcome.images).material.node_tree.nodes
+    outputs_ = {n.target: n for n in nodes if n.bl_idname == "ShaderNodeOutputMaterial"}
+    assert set(outputs_) == {"EEVEE", "ALL"} and outputs_["ALL"].is_active_output
+    for target, interpolation in (("EEVEE", "Cubic"), ("ALL", "Linear")):
+        images = _upstream_images(outputs_[target].inputs["Surface"])
+        assert {i.image.name for i in images} == {outcome.images[k].name for k in
+                                                  ("base_color", "packed")}, target
+        assert {i.interpolation for i in images} == {interpolation}, target
+
+
 def test_apply_to_a_duplicate_leaves_the_object_as_it_was(scene, tmp_path):
     obj, mat = scenes.gradient_plane("ApplyDup")
     outcome = _bake(obj, tmp_path)

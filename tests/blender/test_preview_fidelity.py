@@ -35,7 +35,7 @@ def _interior(scene, obj) -> np.ndarray:
     return inside
 
 
-def test_eevee_preview_matches_cycles_inside_the_vase(tmp_path):
+def test_eevee_preview_and_applied_material_match_cycles_inside_the_vase(tmp_path):
     obj = demo_scene.build_demo_scene()
     scene = bpy.context.scene
     scene.render.resolution_x = scene.render.resolution_y = SIZE
@@ -44,20 +44,25 @@ def test_eevee_preview_matches_cycles_inside_the_vase(tmp_path):
     assert outcome.error is None, outcome.error
     inside = _interior(scene, obj)
     original = obj.active_material
-    applied = apply_bake(obj, outcome.stats, outcome.images)
-    cycles = render.render_to_array(scene, "CYCLES", 16)
+    apply_bake(obj, outcome.stats, outcome.images)
+    cycles = render.render_to_array(scene, "CYCLES", 16)  # the applied material's "All" output
+    eevee_applied = render.render_to_array(scene, "BLENDER_EEVEE", 4)  # its EEVEE output
     obj.material_slots[0].material = preview.make_preview_material(
         original, *outcome.preview_inputs())
     eevee = render.render_to_array(scene, "BLENDER_EEVEE", 4)
-    obj.material_slots[0].material = applied.material  # Linear: EEVEE's mipmapped lookup
+    obj.material_slots[0].material = preview.make_preview_material(  # the cause: mipmaps
+        original, *outcome.preview_inputs(), interpolation="Linear")
     eevee_linear = render.render_to_array(scene, "BLENDER_EEVEE", 4)
-    diff = np.abs(eevee - cycles).max(axis=-1)[inside]
-    linear = np.abs(eevee_linear - cycles).max(axis=-1)[inside]
+    worst = {name: np.abs(image - cycles).max(axis=-1)[inside] for name, image in
+             (("preview", eevee), ("applied", eevee_applied), ("Linear", eevee_linear))}
     render.write_png_rgb(tmp_path / "difference.png",
                          np.repeat(np.clip(np.abs(eevee - cycles).max(axis=-1) * 4, 0, 1)[
                              ..., None], 3, axis=-1))
-    print(f"inside {inside.sum()} px: preview max {diff.max():.3f} "
-          f"p99.9 {np.percentile(diff, 99.9):.3f}; Linear max {linear.max():.3f} "
-          f"p99.9 {np.percentile(linear, 99.9):.3f}")
+    print(f"inside {inside.sum()} px: " + "; ".join(
+        f"{name} max {d.max():.3f} p99.9 {np.percentile(d, 99.9):.3f}"
+        for name, d in worst.items()))
     assert inside.sum() > 0.05 * SIZE * SIZE  # the vase, less its silhouette
-    assert diff.max() <= 0.05 and np.percentile(diff, 99.9) <= 0.02
+    for name in ("preview", "applied"):
+        d = worst[name]
+        assert d.max() <= 0.05 and np.percentile(d, 99.9) <= 0.02, name
+    assert worst["Linear"].max() > 2 * worst["applied"].max()  # what the EEVEE output mends
