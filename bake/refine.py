@@ -160,14 +160,17 @@ def _as_2d(x: np.ndarray, n: int) -> np.ndarray:
 
 def evaluate_bounds(sampler: UVSampler, lo: np.ndarray, hi: np.ndarray, method: str,
                     weights: bool, tape=None, want_tape: bool = False, mean: bool = False,
-                    linear: bool = False):
+                    linear: bool = False, split_rows: np.ndarray | None = None):
     """(blo, bhi, w, tape, mean, lin) for the boxes; w is None unless ``weights`` (and None
     for "ia"); tape is the boxes' own tape (for their children) when ``want_tape``, else
     None; mean is (mean_lo, mean_hi) when ``mean``, lin (linear_lo, linear_hi, gradient)
-    when ``linear`` (and the method has them), else None. ``tape``: the parents' tape rows.
+    when ``linear`` (and the method has them), else None. ``tape``: the parents' tape rows;
+    ``split_rows``: the boxes to bound across a jump (a sampler with the jumps capability).
     Ask only for what the sampler's capabilities declare."""
     n = len(lo)
     extra = {"with_linear": True} if linear else {}
+    if split_rows is not None:
+        extra["split_rows"] = split_rows
     b = sampler.bounds(lo, hi, method, with_axis_weights=weights, with_mean=mean,
                        with_tape=want_tape, parent_tape=tape, **extra)
     w = None if b.axis_weights is None else np.asarray(b.axis_weights,
@@ -329,6 +332,7 @@ class Refiner:
         self.uses_tapes = self.simplify and caps.tape
         self.uses_means = self.texel_level is not None and caps.mean
         self.uses_linear = self.linear and caps.linear and self.method != "ia"
+        self.uses_jumps = caps.jumps
         self._split_tapes: list = []
         self._leaves: list[tuple] = []
         self._orders: list[np.ndarray] = []
@@ -385,9 +389,11 @@ class Refiner:
         nested = (np.all(level >= np.asarray(self.texel_level), axis=1) if self.uses_means
                   else np.zeros(len(lo), dtype=bool))
         parent_tape = tape
+        can_tol = (level < self.max_level).any(axis=1)
         blo, bhi, w, tape, means, lin = evaluate_bounds(
             self.sampler, lo, hi, self.method, self.uses_axis_weights, tape, self.uses_tapes,
-            nested.any(), self.uses_linear)
+            nested.any(), self.uses_linear,  # a jump split pays on the boxes that stay
+            ~can_tol if self.uses_jumps else None)
         self.stats.area_samples += len(lo)
         area = np.prod(hi - lo, axis=1)
         empty = np.isnan(blo).any(axis=1) | np.isnan(bhi).any(axis=1)
@@ -421,7 +427,6 @@ class Refiner:
             grad[by_linear] = lgrad[by_linear]
             half = np.where(by_linear[:, None], lhalf, half)
             ok |= by_linear
-        can_tol = (level < self.max_level).any(axis=1)
         cover = self._cover(lo, hi, (ok | (~empty & ~can_tol)) & ~on_faces)
         edge = cover < 1.0
         can_edge = (level < self.edge_level).any(axis=1)

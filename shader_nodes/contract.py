@@ -21,13 +21,16 @@ class Capabilities:
     mean: bounds on each box's mean (a box inside one texel needs only those);
     tape: a per-box tape to hand to sub-boxes (tape simplification);
     linear: each box's exact linear part and the bound of the rest (a box that spans
-    texels certifies each one's mean from it).
+    texels certifies each one's mean from it);
+    jumps: ``split_rows`` (boxes to bound side by side across a jump of floor(), at two
+    more evaluations each: the refiner asks it for boxes it will not split again).
     """
 
     axis_weights: bool = False
     mean: bool = False
     tape: bool = False
     linear: bool = False
+    jumps: bool = False
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from ..aa_core import RANGE_METHODS
 from . import ir, mesh, udim
 from .contract import Bounds, Capabilities
 from .errors import UnsupportedOptionError
+from .jumps import JumpRecorder, JumpSplitter
 from .mean_bounds import (
     apply_multi_means,
     input_weights,
@@ -27,6 +28,9 @@ from .tape import Simplifier, Tape, join_by_region, region_runs
 from .values import cycles_finite, cycles_finite_bounds
 
 METHODS = RANGE_METHODS
+JUMP_PROBES = 32     # per axis: the jump probe's grid of boxes
+JUMP_GAIN = 0.7      # the split pays when jump boxes get at most this share of their width
+JUMP_MIN_BOXES = 4   # ... on at least this many probe boxes
 
 
 def _arithmetic(name: str) -> Any:
@@ -81,7 +85,11 @@ class Sampler:
     """
 
     simplify: bool = True
-    capabilities = Capabilities(axis_weights=True, mean=True, tape=True, linear=True)
+    # bound boxes across one jump of floor() side by side (jumps); None: where a probe of
+    # small boxes finds that it pays (_jump_split_pays)
+    split_jumps: bool | None = None
+    capabilities = Capabilities(axis_weights=True, mean=True, tape=True, linear=True,
+                                jumps=True)
 
     def __init__(self, graph: ir.Graph, data: mesh.MeshData, target: str | None = None,
                  name: str | None = None):
@@ -108,6 +116,7 @@ class Sampler:
         sampler = Sampler(self.graph, udim.tile_data(self.data, tile), self.target,
                           f"{self.name}.{tile}")
         sampler.simplify = self.simplify
+        sampler.split_jumps = self.split_jumps
         return sampler
 
     @classmethod
@@ -120,19 +129,21 @@ class Sampler:
         process (graph, mesh arrays and image pixels pickle; the compiled program is
         rebuilt there)."""
         return (self.worker_class(), self.graph, self.data, self.target, self.name,
-                self.domain.bump_texel, self.simplify)
+                self.domain.bump_texel, self.simplify, self._splits())
 
     @staticmethod
     def from_worker_parts(parts: tuple) -> Sampler:
         """The sampler ``worker_parts`` describes."""
-        cls, graph, data, target, name, bump_texel, simplify = parts
+        cls, graph, data, target, name, bump_texel, simplify, split_jumps = parts
         sampler = cls(graph, data, target, name)
         sampler.set_texel_size(bump_texel)
         sampler.simplify = simplify
+        sampler.split_jumps = split_jumps
         return sampler
 
     def _setup(self) -> None:
         self.simplifier = Simplifier(self.program)
+        self._split_verdict: bool | None = None
         self._probe()
 
     @property
@@ -208,7 +219,8 @@ class Sampler:
     def bounds(self, uv_lo: np.ndarray, uv_hi: np.ndarray, method: str = "aa", *,
                with_axis_weights: bool = False, with_mean: bool = False,
                with_tape: bool = False, parent_tape: Tape | None = None,
-               with_linear: bool = False, chunk: int = 4096) -> Bounds:
+               with_linear: bool = False, split_rows: np.ndarray | None = None,
+               chunk: int = 4096) -> Bounds:
         """Bounds of the target over each UV box [uv_lo, uv_hi] (each (N, 2)): ``lo``,
         ``hi`` (N, channels) contain the target's value at every point of the box that
         lies on a face of the material; NaN where the box meets no face.
@@ -224,10 +236,12 @@ class Sampler:
         boxes containing these, row per box) evaluates each box with the program
         simplified by its parent's decisions; ``with_tape``: ``tape``, the boxes' own tape
         (pass rows of it to their sub-boxes). ``with_linear``: ``linear_lo``/``linear_hi``
-        and ``gradient`` of each box inside one triangle (``mean_bounds.linear_of_form``)."""
+        and ``gradient`` of each box inside one triangle (``mean_bounds.linear_of_form``).
+        ``split_rows`` (N,) bool: the boxes that may be bounded side by side across a jump
+        of floor() (jumps; None: every box), when ``split_jumps`` (or its probe) says so."""
         return self._evaluate(uv_lo, uv_hi, method, chunk, weights=with_axis_weights,
                               mean=with_mean, tape=parent_tape, want_tape=with_tape,
-                              linear=with_linear)
+                              linear=with_linear, split_rows=split_rows)
 
     def mean_bounds(self, uv_lo: np.ndarray, uv_hi: np.ndarray, method: str = "aa",
                     chunk: int = 4096) -> tuple[np.ndarray, np.ndarray]:
@@ -243,12 +257,82 @@ class Sampler:
         means, each over its polygon of the box (see mean_bounds.py). A box partly off
         the faces (or whose cover is not certified) and "ia" fall back to ``bounds()``."""
         b = self._evaluate(uv_lo, uv_hi, method, chunk, weights=False, mean=True,
-                           tape=None, want_tape=False, linear=False)
+                           tape=None, want_tape=False, linear=False, split_rows=None)
         return b.mean_lo, b.mean_hi
 
+    def _split_at_jumps(self, method: str, plan, vals, tri, clo, chi, jumped: np.ndarray,
+                        box: list) -> list:
+        """`box` (per channel (lo, hi) of every pair row) intersected, on the rows `jumped`,
+        with their bounds split at a jump of floor() (jumps.JumpSplitter)."""
+        rows = np.flatnonzero(jumped)
+        m = len(rows)
+        two = np.concatenate([rows, rows])
+        ar = _arithmetic(method)
+        u, v = ar.inputs(clo[two], chi[two])
+        ctx = self.domain.context(ar, tri[two], u, v)
+        splitter = JumpSplitter(ar, m)
+        try:
+            target, _ = self.simplifier.run(ar, ctx, plan, None if vals is None else vals[two],
+                                            trace=False)
+        finally:
+            splitter.remove()
+        forms = list(target) if self.channels == 3 else [target]
+        out = []
+        for (blo, bhi), form in zip(box, forms, strict=True):
+            slo, shi = (np.broadcast_to(b, (2 * m,)) for b in ar.bounds(form))
+            lo, hi = blo.copy(), bhi.copy()
+            with np.errstate(invalid="ignore"):
+                lo[rows] = np.fmax(blo[rows], np.minimum(slo[:m], slo[m:]))
+                hi[rows] = np.fmin(bhi[rows], np.maximum(shi[:m], shi[m:]))
+            out.append((lo, hi))
+        return out
+
+    def _splits(self) -> bool:
+        """split_jumps, or (None) the jump probe's verdict at this texel size."""
+        if self.split_jumps is not None:
+            return self.split_jumps
+        if self._split_verdict is None:
+            self._split_verdict = self._jump_split_pays()
+        return self._split_verdict
+
+    def _jump_split_pays(self) -> bool:
+        """Whether splitting at jumps tightens this target's bounds enough to pay for the
+        two extra evaluations of each box across a jump: on a grid of JUMP_PROBES² boxes
+        of half a texel over the UV islands, the boxes across a jump must get at most
+        JUMP_GAIN of their plain width (median). Deterministic: a bake's every process
+        decides alike."""
+        if self.domain.triangles == 0:
+            return False
+        box = np.asarray(self.domain.island_bboxes(), dtype=np.float64).reshape(-1, 4)
+        lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+        size = 0.5 * np.asarray(self.domain.bump_texel)
+        t = (np.arange(JUMP_PROBES) + 0.5) / JUMP_PROBES
+        centres = lo + np.stack(np.meshgrid(t, t), axis=-1).reshape(-1, 2) * (hi - lo)
+        blo, bhi = centres - 0.5 * size, centres + 0.5 * size
+        counted = dict(self.simplifier.counters)  # the probe is not the bake's work
+        try:
+            self.split_jumps = False
+            plain = self.bounds(blo, bhi, "aa")
+            self.split_jumps = True
+            split = self.bounds(blo, bhi, "aa")
+        finally:
+            self.split_jumps = None
+            self.simplifier.counters.update(counted)
+        w_plain = (plain.hi - plain.lo).sum(axis=1)
+        w_split = (split.hi - split.lo).sum(axis=1)
+        with np.errstate(invalid="ignore"):
+            tighter = np.isfinite(w_plain) & (w_plain > 0) & (w_split < w_plain)
+        if tighter.sum() < JUMP_MIN_BOXES:
+            return False
+        return bool(np.median(w_split[tighter] / w_plain[tighter]) <= JUMP_GAIN)
+
     def set_texel_size(self, size: tuple[float, float]) -> None:
-        """Bump nodes differentiate the height over one texel of this UV size."""
-        self.domain.bump_texel = (float(size[0]), float(size[1]))
+        """Bump nodes differentiate the height over one texel of this UV size (and the jump
+        probe probes boxes of half of it)."""
+        size = (float(size[0]), float(size[1]))
+        if size != self.domain.bump_texel:
+            self._split_verdict = None
+        self.domain.bump_texel = size
 
     def bake_warnings(self, resolution: tuple[int, int]) -> list[str]:
         """Images whose file is missing (baked magenta, as Cycles renders them) and a
@@ -258,7 +342,8 @@ class Sampler:
         return [*missing_image_warnings(self.program), *tilt_warnings(self, tuple(resolution))]
 
     def _evaluate(self, uv_lo, uv_hi, method: str, chunk: int, weights: bool, mean: bool,
-                  tape: Tape | None, want_tape: bool, linear: bool) -> Bounds:
+                  tape: Tape | None, want_tape: bool, linear: bool,
+                  split_rows: np.ndarray | None) -> Bounds:
         if method not in METHODS:
             raise ValueError(f"method {method!r} is not one of {METHODS}")
         uv_lo = np.asarray(uv_lo, dtype=np.float64).reshape(-1, 2)
@@ -302,13 +387,24 @@ class Sampler:
                 u, v = ar.inputs(clo[rows], chi[rows])
                 ctx = self.domain.context(ar, tri[rows], u, v)
                 vals = tape.vals[reg] if plan is not None else None
-                target, trace = simp.run(ar, ctx, plan, vals, inputs=(u, v),
-                                         trace=use_tape)
+                recorder = (JumpRecorder(ar, m) if self._splits() and (
+                    split_rows is None or split_rows[reg].any()) else None)
+                try:
+                    target, trace = simp.run(ar, ctx, plan, vals, inputs=(u, v),
+                                             trace=use_tape)
+                finally:
+                    if recorder is not None:
+                        recorder.remove()
                 forms = list(target) if self.channels == 3 else [target]
+                box = [tuple(np.broadcast_to(b, (m,)) for b in ar.bounds(f)) for f in forms]
+                jumped = None if recorder is None else (
+                    recorder.jumped if split_rows is None else recorder.jumped & split_rows[reg])
+                if jumped is not None and jumped.any():
+                    box = self._split_at_jumps(method, plan, vals, tri[rows], clo[rows],
+                                               chi[rows], jumped, box)
                 runs = region_runs(reg)  # pairs are sorted by region within a group
                 for k, form in enumerate(forms):
-                    blo, bhi = ar.bounds(form)
-                    blo, bhi = np.broadcast_to(blo, (m,)), np.broadcast_to(bhi, (m,))
+                    blo, bhi = box[k]
                     join_by_region(np.minimum, lo[:, k], reg, blo, runs)
                     join_by_region(np.maximum, hi[:, k], reg, bhi, runs)
                     if linear and single[rows].any():

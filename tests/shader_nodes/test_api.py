@@ -132,7 +132,8 @@ def test_sampler_declares_and_gives_every_capability(scene):
     obj, _ = _plane()
     s = api.Sampler(obj)
     assert isinstance(s, UVSampler)
-    assert s.capabilities == Capabilities(axis_weights=True, mean=True, tape=True, linear=True)
+    assert s.capabilities == Capabilities(axis_weights=True, mean=True, tape=True, linear=True,
+                                          jumps=True)
     lo, hi = np.array([[0.1, 0.2], [0.5, 0.5]]), np.array([[0.2, 0.6], [0.9, 0.6]])
     b = s.bounds(lo, hi, "aa", with_axis_weights=True, with_mean=True, with_tape=True)
     assert b.axis_weights.shape == (2, 2) and len(b.tape) == 2

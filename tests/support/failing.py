@@ -9,7 +9,10 @@ FAILURE_TEXT = "deliberate failure over u >= 0.5"
 
 
 class FailingSampler(Sampler):
-    """Bounds of boxes reaching u >= 0.5 raise RuntimeError(FAILURE_TEXT)."""
+    """Bounds of boxes reaching u >= 0.5 raise RuntimeError(FAILURE_TEXT) (in the bake, not
+    in a jump probe before it: split_jumps is decided)."""
+
+    split_jumps = False
 
     def bounds(self, uv_lo, uv_hi, method="aa", **kw):
         if (uv_hi[:, 0] > 0.5).any():
