@@ -16,16 +16,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-import bpy
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from affine_bake.blender import render  # noqa: E402
-from affine_bake.blender.apply import apply_bake  # noqa: E402
-from affine_bake.blender.gltf import export_gltf  # noqa: E402
-from affine_bake.jobs import texture as jobs  # noqa: E402
-from affine_bake.tests.support import oracle, scenes, web  # noqa: E402
+from affine_bake.tests.support import web  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 W, H = 320, 240
@@ -36,17 +32,8 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "docs/img/gltf_three_vs_eevee.png")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        oracle.reset_scene()
-        scene = bpy.context.scene
-        obj, _ = scenes.noise_sphere()
-        cam = scenes.gltf_camera(scene, W, H)
-        outcome = jobs.TextureBakeJob(scenes.texture_request(
-            obj, tmp / "bake", resolution=256, tolerance=1 / 64)).run()
-        glb = export_gltf(obj, outcome.stats, tmp / "sphere.glb", camera=cam)
-        three = web.render_glb(glb, W, H, tmp / "three.png")
-        apply_bake(obj, outcome.stats, outcome.images)
-        eevee = render.render_to_array(scene, "BLENDER_EEVEE", 16)[::-1]  # row 0 at the top
+        done = web.exported_sphere_renders(Path(tmp), W, H)
+    three, eevee = done["three"], done["eevee"]
     diff = np.abs(three - eevee).max(axis=-1)
     print(f"three.js vs EEVEE at {W}x{H}: PSNR {render.psnr(three, eevee):.1f} dB, "
           f"max {diff.max():.3f}, 99.9th percentile {np.percentile(diff, 99.9):.3f}")

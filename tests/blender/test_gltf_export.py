@@ -13,10 +13,8 @@ import pytest
 
 from affine_bake import cli
 from affine_bake.blender import render
-from affine_bake.blender.apply import apply_bake
 from affine_bake.blender.gltf import GltfExportError, export_gltf
-from affine_bake.jobs import texture as jobs
-from affine_bake.tests.support import oracle, scenes, web
+from affine_bake.tests.support import scenes, web
 
 pytestmark = pytest.mark.bpy
 W, H = 160, 120
@@ -32,19 +30,9 @@ def _glb_json(path) -> dict:
 def exported(tmp_path_factory):
     """One bake, its export and both renders, shared by the tests of this module."""
     tmp = tmp_path_factory.mktemp("gltf")
-    oracle.reset_scene()
-    scene = bpy.context.scene
-    obj, mat = scenes.noise_sphere()
-    cam = scenes.gltf_camera(scene, W, H)
-    outcome = jobs.TextureBakeJob(scenes.texture_request(
-        obj, tmp / "bake", resolution=256, tolerance=1 / 64)).run()
-    assert outcome.error is None, outcome.error
-    glb = export_gltf(obj, outcome.stats, tmp / "sphere.glb", camera=cam)
-    assert obj.material_slots[0].material == mat  # the export left the object as it was
-    three = web.render_glb(glb, W, H, tmp / "three.png")
-    apply_bake(obj, outcome.stats, outcome.images)
-    eevee = render.render_to_array(scene, "BLENDER_EEVEE", 16)[::-1]  # row 0 at the top
-    return {"glb": glb, "three": three, "eevee": eevee, "tmp": tmp, "stats": outcome.stats}
+    done = web.exported_sphere_renders(tmp, W, H)
+    assert done["left_as_it_was"]  # the export left the object as it was
+    return {**done, "tmp": tmp}
 
 
 def test_the_exported_glb_passes_the_khronos_validator(exported):

@@ -69,3 +69,33 @@ def render_glb(model: Path, width: int, height: int, out: Path) -> np.ndarray:
         subprocess.run([_tool("node"), str(WEB / "render.mjs"), url, str(out),
                         _tool("chromium")], check=True, capture_output=True, timeout=240)
     return np.asarray(Image.open(out).convert("RGB"), np.float64) / 255.0
+
+
+def exported_sphere_renders(folder: Path, width: int, height: int) -> dict:
+    """The noise sphere (scenes.noise_sphere) baked at 256², exported with its camera, and
+    rendered by three.js and by EEVEE (16 samples) with the applied baked material: {glb,
+    three, eevee (row 0 at the top), stats, left_as_it_was (the export restored the
+    object's material)}."""
+    import bpy
+
+    from affine_bake.blender import render
+    from affine_bake.blender.apply import apply_bake
+    from affine_bake.blender.gltf import export_gltf
+    from affine_bake.jobs import texture as jobs
+    from affine_bake.tests.support import oracle, scenes
+
+    oracle.reset_scene()
+    scene = bpy.context.scene
+    obj, mat = scenes.noise_sphere()
+    cam = scenes.gltf_camera(scene, width, height)
+    outcome = jobs.TextureBakeJob(scenes.texture_request(
+        obj, folder / "bake", resolution=256, tolerance=1 / 64)).run()
+    if outcome.error:
+        raise RuntimeError(outcome.error)
+    glb = export_gltf(obj, outcome.stats, folder / "sphere.glb", camera=cam)
+    left_as_it_was = obj.material_slots[0].material == mat
+    three = render_glb(glb, width, height, folder / "three.png")
+    apply_bake(obj, outcome.stats, outcome.images)
+    eevee = render.render_to_array(scene, "BLENDER_EEVEE", 16)[::-1]
+    return {"glb": glb, "three": three, "eevee": eevee, "stats": outcome.stats,
+            "left_as_it_was": left_as_it_was}
