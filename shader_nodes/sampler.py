@@ -238,7 +238,8 @@ class Sampler:
         (pass rows of it to their sub-boxes). ``with_linear``: ``linear_lo``/``linear_hi``
         and ``gradient`` of each box inside one triangle (``mean_bounds.linear_of_form``).
         ``split_rows`` (N,) bool: the boxes that may be bounded side by side across a jump
-        of floor() (jumps; None: every box), when ``split_jumps`` (or its probe) says so."""
+        of floor() (jumps), when ``split_jumps`` (None: its probe) says so; without
+        ``split_rows``, every box when ``split_jumps`` is True (no probe)."""
         return self._evaluate(uv_lo, uv_hi, method, chunk, weights=with_axis_weights,
                               mean=with_mean, tape=parent_tape, want_tape=with_tape,
                               linear=with_linear, split_rows=split_rows)
@@ -387,8 +388,9 @@ class Sampler:
                 u, v = ar.inputs(clo[rows], chi[rows])
                 ctx = self.domain.context(ar, tri[rows], u, v)
                 vals = tape.vals[reg] if plan is not None else None
-                recorder = (JumpRecorder(ar, m) if self._splits() and (
-                    split_rows is None or split_rows[reg].any()) else None)
+                recorder = (JumpRecorder(ar, m) if (
+                    self.split_jumps is True if split_rows is None
+                    else split_rows[reg].any() and self._splits()) else None)
                 try:
                     target, trace = simp.run(ar, ctx, plan, vals, inputs=(u, v),
                                              trace=use_tape)
