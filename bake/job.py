@@ -22,7 +22,7 @@ from . import outputs, tiles
 from .cluster import ClusterTiles
 from .errorplot import error_plot
 from .pool import SharedWorkers, WorkerPool, resolve_jobs
-from .refine import Leaves, Refiner, RefineStats, corner_cover, grid_roots
+from .refine import LIMIT, Leaves, Refiner, RefineStats, corner_cover, grid_roots
 from .sliced import SlicedJob
 from .texels import (
     Texels,
@@ -30,6 +30,7 @@ from .texels import (
     detail_report,
     fill_margin,
     finer_area_share,
+    leaves_to_deepen,
     mc_texels,
     rasterize,
     stopped_texels,
@@ -37,6 +38,10 @@ from .texels import (
 )
 
 REFINE_SHARE = 0.85  # progress fraction given to refinement / sampling
+DEEPEN_SHARE = 0.1  # the part of REFINE_SHARE shown for refining deeper at the depth limit
+DEEPEST_SUBTEXEL = 6  # default depth limit where the tolerance needs it: 1/64 texel
+DEEPEN_MIN_GAIN = 0.1  # a deeper level must certify this share of the texels over
+DEEPEN_TRIAL = 7  # the first deeper level is tried on one texel in this many
 UNDER_RESOLVED_SHARE = 0.01  # area share of sub-texel detail that earns a warning
 
 
@@ -185,7 +190,8 @@ class BakeJob(SlicedJob):
 
     def _levels(self, n: int) -> tuple[int, int]:
         """(max_level, edge_level) for n texels across: the tolerance may refine to
-        max_depth (default log2 n + subtexel_levels, i.e. 1/8 texel), the edge test
+        max_depth (default log2 n + subtexel_levels, i.e. 1/8 texel, deepened by `_deepen`),
+        the edge test
         only to log2 n + subtexel_levels (and never past max_depth)."""
         s = self.settings
         edge = _log2_ceil(n) + s.subtexel_levels
@@ -195,7 +201,8 @@ class BakeJob(SlicedJob):
 
     def _refine(self, counters: dict, extra: dict):
         """Explicit size: one refinement with the edge test. Auto: refine without it,
-        choose the size, then refine the island-edge leaves down to below a texel."""
+        choose the size, then refine the island-edge leaves down to below a texel. Then
+        deeper where the tolerance needs it (`_deepen`)."""
         s = self.settings
         auto = s.resolution == "auto"
         scale = (1.0, 1.0) if auto else tuple(float(x) for x in _size(s.resolution))
@@ -207,8 +214,9 @@ class BakeJob(SlicedJob):
                   max_regions=s.max_regions, detect_edges=not auto, edge_level=edge_level,
                   simplify=s.simplify, linear=s.linear, linear_share=0.5 if auto else 1.0,
                   texel_level=None if auto else _texel_level(_size(s.resolution)))
-        share = REFINE_SHARE * (0.8 if auto else 1.0)
-        leaves, stats = yield from self._refinement(kw, None, 0.0, share, "refining")
+        share = REFINE_SHARE - DEEPEN_SHARE
+        main = share * (0.8 if auto else 1.0)
+        leaves, stats = yield from self._refinement(kw, None, 0.0, main, "refining")
         self._count(stats, counters)
         caps = self.sampler.capabilities
         extra.update(max_level=max_level, edge_level=edge_level, levels=stats.levels,
@@ -216,7 +224,8 @@ class BakeJob(SlicedJob):
         if auto:
             extra["detail"] = detail_report(leaves, tolerance=s.tolerance)
             self._auto_n = auto_resolution(leaves, s.auto_cap, s.auto_floor, s.tolerance)
-            leaves = yield from self._refine_edges(leaves, counters, share, extra)
+            leaves, kw = yield from self._refine_edges(leaves, counters, main, share, extra)
+        leaves = yield from self._deepen(leaves, kw, counters, share, extra)
         counters.update(leaves=len(leaves),
                         max_depth_reached=int(leaves.level.max()) if len(leaves) else 0)
         self._close_pool()
@@ -224,7 +233,9 @@ class BakeJob(SlicedJob):
                             "scheduler": s.scheduler, "worker_peak_rss": self._worker_peak}
         return leaves
 
-    def _refine_edges(self, leaves: Leaves, counters: dict, start: float, extra: dict):
+    def _refine_edges(self, leaves: Leaves, counters: dict, start: float, end: float,
+                      extra: dict):
+        """(leaves, kw): the island-edge leaves refined at the chosen size."""
         s = self.settings
         cover = corner_cover(self.sampler, leaves.box_lo, leaves.box_hi)
         edge = cover < 1.0
@@ -236,10 +247,57 @@ class BakeJob(SlicedJob):
                   chunk=s.chunk, max_regions=room, detect_edges=True, simplify=s.simplify,
                   linear=s.linear, texel_level=_texel_level((self._auto_n,) * 2))
         roots = (leaves.box_lo[edge], leaves.box_hi[edge], leaves.level[edge])
-        edges, stats = yield from self._refinement(kw, roots, start, REFINE_SHARE,
+        edges, stats = yield from self._refinement(kw, roots, start, end,
                                                    "refining island edges")
         self._count(stats, counters)
-        return Leaves.concat([leaves.take(~edge), edges])
+        return Leaves.concat([leaves.take(~edge), edges]), kw
+
+    def _deepen(self, leaves: Leaves, kw: dict, counters: dict, start: float, extra: dict):
+        """The depth follows the tolerance: while texels stay over it where leaves stopped
+        at the depth limit, those leaves are refined one level deeper (a jump's share of a
+        texel halves per level; `leaves_to_deepen` picks them), to DEEPEST_SUBTEXEL levels
+        below the texel, while the region budget lasts and while a level certifies at
+        least DEEPEN_MIN_GAIN of the texels it worked on (the first is tried on one texel
+        in DEEPEN_TRIAL where many are over). Each level is in the stats' ``deepened``. An
+        explicit max_depth is kept as the limit."""
+        s = self.settings
+        size = _size(s.resolution) if s.resolution != "auto" else (self._auto_n,) * 2
+        level, deepest = kw["max_level"], _log2_ceil(max(size)) + DEEPEST_SUBTEXEL
+        step = DEEPEN_SHARE / max(deepest - level, 1)
+        rounds, before, scope = [], None, None
+        while s.max_depth is None and level < deepest:
+            excess = rasterize(leaves, *size).error - s.tolerance
+            over = excess > 0.0
+            if rounds and before - (over & scope).sum() < DEEPEN_MIN_GAIN * before:
+                break  # the jumps left are too steep for the depth (or not jumps)
+            # the first level is tried on every DEEPEN_TRIAL-th texel where there are many
+            trial = not rounds and over.sum() >= 16 * DEEPEN_TRIAL
+            scope = np.ones_like(over)
+            if trial:
+                scope = np.zeros_like(over)
+                scope.flat[::DEEPEN_TRIAL] = True
+            after_trial = bool(rounds) and rounds[-1]["trial"]  # the rest, at its level
+            to = level if after_trial else level + 1
+            stopped = ((leaves.flags & LIMIT) != 0) & (leaves.level.max(axis=1) < to)
+            deeper = leaves_to_deepen(leaves, stopped, np.where(scope, excess, np.nan),
+                                      deepest - to + 1)
+            room = s.max_regions - counters["area_samples"]
+            if not deeper.any() or room <= 0:
+                break
+            level, before = to, int((over & scope).sum())
+            over = int(over.sum())
+            roots = (leaves.box_lo[deeper], leaves.box_hi[deeper], leaves.level[deeper])
+            at = start + step * len(rounds)
+            more, stats = yield from self._refinement(
+                dict(kw, max_level=level, max_regions=room), roots, at, at + step,
+                f"refining to depth {level} where the tolerance needs it ({over} texels)")
+            self._count(stats, counters)
+            rounds.append({"level": level, "texels_over": over, "leaves": int(deeper.sum()),
+                           "evaluations": stats.area_samples, "trial": bool(trial)})
+            leaves = Leaves.concat([leaves.take(~deeper), more])
+        extra["max_level"] = max(extra["max_level"], level)
+        extra["deepened"] = rounds
+        return leaves
 
     def _refinement(self, kw: dict, roots, start: float, end: float, what: str):
         """(leaves, RefineStats) of one refinement: in tiles on the workers when there are

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..shader_nodes.contract import UVSampler
+from ..shader_nodes.contract import JUMP_AT_LIMIT, JUMP_BY_MEAN, UVSampler
 
 MAX_BATCHES = 64  # levels of one refinement: the order keys' split path has 64 bits
 
@@ -165,7 +165,8 @@ def evaluate_bounds(sampler: UVSampler, lo: np.ndarray, hi: np.ndarray, method: 
     for "ia"); tape is the boxes' own tape (for their children) when ``want_tape``, else
     None; mean is (mean_lo, mean_hi) when ``mean``, lin (linear_lo, linear_hi, gradient)
     when ``linear`` (and the method has them), else None. ``tape``: the parents' tape rows;
-    ``split_rows``: the boxes to bound across a jump (a sampler with the jumps capability).
+    ``split_rows`` (N,) uint8: the kinds of box each one is (JUMP_AT_LIMIT | JUMP_BY_MEAN),
+    for a sampler with the jumps capability to bound across a jump where that pays.
     Ask only for what the sampler's capabilities declare."""
     n = len(lo)
     extra = {"with_linear": True} if linear else {}
@@ -392,8 +393,9 @@ class Refiner:
         can_tol = (level < self.max_level).any(axis=1)
         blo, bhi, w, tape, means, lin = evaluate_bounds(
             self.sampler, lo, hi, self.method, self.uses_axis_weights, tape, self.uses_tapes,
-            nested.any(), self.uses_linear,  # a jump split pays on the boxes that stay
-            ~can_tol if self.uses_jumps else None)
+            nested.any(), self.uses_linear,  # a jump split pays on boxes that may stay:
+            (~can_tol * JUMP_AT_LIMIT | nested * JUMP_BY_MEAN).astype(np.uint8)
+            if self.uses_jumps else None)
         self.stats.area_samples += len(lo)
         area = np.prod(hi - lo, axis=1)
         empty = np.isnan(blo).any(axis=1) | np.isnan(bhi).any(axis=1)

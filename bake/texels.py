@@ -339,6 +339,37 @@ def under_resolved(leaves: Leaves, width: int, height: int) -> dict:
 
 
 
+def leaves_to_deepen(leaves: Leaves, candidates: np.ndarray, excess: np.ndarray,
+                     levels: int) -> np.ndarray:
+    """(L,) bool: of the ``candidates`` (L,) bool, in each texel the fewest, largest
+    contributions first, whose split one level deeper is expected to take ``excess``
+    (H, W; the error over the tolerance, <= 0 or NaN where within it) off the texel's
+    error. A level is counted as removing half of a leaf's share of the error (a jump's
+    share of the texel halves per level), and a texel whose candidates cannot remove its
+    excess in ``levels`` more levels gets none (a jump too steep for the depth left)."""
+    height, width = excess.shape
+    ids = np.flatnonzero(candidates)
+    sub = leaves.take(candidates)
+    half = 0.5 * np.max(sub.hi - sub.lo, axis=1)
+    need = np.nan_to_num(excess, nan=0.0, posinf=1e300).ravel()
+    pairs = [(leaf, texel, np.nan_to_num(0.5 * area * half[leaf], posinf=1e300))
+             for leaf, texel, area, _ in _overlaps(sub, width, height)]
+    pick = np.zeros(len(leaves), dtype=bool)
+    if not pairs:
+        return pick
+    leaf, texel, gain = (np.concatenate(x) for x in zip(*pairs, strict=True))
+    reach = np.bincount(texel, weights=2.0 * gain, minlength=len(need))
+    keep = (need[texel] > 0.0) & (reach[texel] * (1.0 - 0.5**levels) >= need[texel])
+    leaf, texel, gain = leaf[keep], texel[keep], gain[keep]
+    order = np.lexsort((-gain, texel))
+    leaf, texel, gain = leaf[order], texel[order], gain[order]
+    total = np.cumsum(gain)
+    first = np.r_[True, texel[1:] != texel[:-1]]
+    before = (total - gain) - np.maximum.accumulate(np.where(first, total - gain, 0.0))
+    pick[ids[leaf[before < need[texel]]]] = True
+    return pick
+
+
 def stopped_texels(leaves: Leaves, over: np.ndarray) -> dict[str, int]:
     """Texels over the tolerance (``over`` (H, W) bool) that a leaf stopped by a limit
     overlaps: {"depth": LIMIT leaves' texels, "budget": BUDGET leaves'}."""

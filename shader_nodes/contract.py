@@ -12,6 +12,10 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+JUMP_AT_LIMIT = 1  # split_rows kinds: a box the refiner keeps as it is
+JUMP_BY_MEAN = 2  # a box inside one texel, which converges when its mean does
+JUMP_ANY = JUMP_AT_LIMIT | JUMP_BY_MEAN
+
 
 @dataclass(frozen=True)
 class Capabilities:
@@ -22,8 +26,10 @@ class Capabilities:
     tape: a per-box tape to hand to sub-boxes (tape simplification);
     linear: each box's exact linear part and the bound of the rest (a box that spans
     texels certifies each one's mean from it);
-    jumps: ``split_rows`` (boxes to bound side by side across a jump of floor(), at two
-    more evaluations each: the refiner asks it for boxes it will not split again).
+    jumps: ``split_rows`` (N,) uint8 of JUMP_AT_LIMIT | JUMP_BY_MEAN: boxes to bound side
+    by side across a jump, at two more evaluations each, where the sampler finds that it
+    pays for that kind: the boxes the refiner will not split again (their pointwise
+    bound), and those inside one texel (their mean bound).
     """
 
     axis_weights: bool = False

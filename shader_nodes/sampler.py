@@ -12,9 +12,9 @@ import numpy as np
 
 from ..aa_core import RANGE_METHODS
 from . import ir, mesh, udim
-from .contract import Bounds, Capabilities
+from .contract import JUMP_ANY, JUMP_AT_LIMIT, JUMP_BY_MEAN, Bounds, Capabilities
 from .errors import UnsupportedOptionError
-from .jumps import JumpRecorder, JumpSplitter
+from .jumps import JumpRecorder, JumpSplitter, mean_across
 from .mean_bounds import (
     apply_multi_means,
     input_weights,
@@ -30,6 +30,7 @@ from .values import cycles_finite, cycles_finite_bounds
 METHODS = RANGE_METHODS
 JUMP_PROBES = 32     # per axis: the jump probe's grid of boxes
 JUMP_GAIN = 0.7      # the split pays when jump boxes get at most this share of their width
+JUMP_FLAT = 0.05     # and its mean pays when their mean gets at most this share of it
 JUMP_MIN_BOXES = 4   # ... on at least this many probe boxes
 
 
@@ -85,9 +86,10 @@ class Sampler:
     """
 
     simplify: bool = True
-    # bound boxes across one jump of floor() side by side (jumps); None: where a probe of
-    # small boxes finds that it pays (_jump_split_pays)
-    split_jumps: bool | None = None
+    # bound boxes across one jump side by side (jumps): True every box the refiner offers,
+    # False none, or the JUMP_AT_LIMIT | JUMP_BY_MEAN kinds of them; None: the kinds a
+    # probe of small boxes finds it pays for (_jump_split_pays)
+    split_jumps: bool | int | None = None
     capabilities = Capabilities(axis_weights=True, mean=True, tape=True, linear=True,
                                 jumps=True)
 
@@ -143,7 +145,7 @@ class Sampler:
 
     def _setup(self) -> None:
         self.simplifier = Simplifier(self.program)
-        self._split_verdict: bool | None = None
+        self._split_verdict: int | None = None
         self._probe()
 
     @property
@@ -262,23 +264,27 @@ class Sampler:
         return b.mean_lo, b.mean_hi
 
     def _split_at_jumps(self, method: str, plan, vals, tri, clo, chi, jumped: np.ndarray,
-                        box: list) -> list:
-        """`box` (per channel (lo, hi) of every pair row) intersected, on the rows `jumped`,
-        with their bounds split at a jump of floor() (jumps.JumpSplitter)."""
+                        box: list) -> tuple[list, list | None]:
+        """(box, means): `box` (per channel (lo, hi) of every pair row) intersected, on the
+        rows `jumped`, with their bounds split at a jump (jumps.JumpSplitter), and per
+        channel the (lo, hi) bounds on each pair's mean from the split's area shares
+        (unbounded where none; None for "ia")."""
         rows = np.flatnonzero(jumped)
         m = len(rows)
         two = np.concatenate([rows, rows])
         ar = _arithmetic(method)
         u, v = ar.inputs(clo[two], chi[two])
         ctx = self.domain.context(ar, tri[two], u, v)
-        splitter = JumpSplitter(ar, m)
+        symbolic = method != "ia"
+        splitter = (JumpSplitter(ar, m, u, v, 0.5 * (chi[rows] - clo[rows])) if symbolic
+                    else JumpSplitter(ar, m))
         try:
             target, _ = self.simplifier.run(ar, ctx, plan, None if vals is None else vals[two],
                                             trace=False)
         finally:
             splitter.remove()
         forms = list(target) if self.channels == 3 else [target]
-        out = []
+        out, means = [], [] if symbolic else None
         for (blo, bhi), form in zip(box, forms, strict=True):
             slo, shi = (np.broadcast_to(b, (2 * m,)) for b in ar.bounds(form))
             lo, hi = blo.copy(), bhi.copy()
@@ -286,46 +292,70 @@ class Sampler:
                 lo[rows] = np.fmax(blo[rows], np.minimum(slo[:m], slo[m:]))
                 hi[rows] = np.fmin(bhi[rows], np.maximum(shi[:m], shi[m:]))
             out.append((lo, hi))
-        return out
+            if symbolic:
+                mlo, mhi = np.full(len(blo), -np.inf), np.full(len(blo), np.inf)
+                has = ~np.isnan(splitter.share_lo)
+                jlo, jhi = mean_across(splitter.share_lo[has], splitter.share_hi[has],
+                                       (slo[:m][has], shi[:m][has]),
+                                       (slo[m:][has], shi[m:][has]))
+                mlo[rows[has]], mhi[rows[has]] = jlo, jhi
+                means.append((mlo, mhi))
+        return out, means
 
-    def _splits(self) -> bool:
-        """split_jumps, or (None) the jump probe's verdict at this texel size."""
+    def _splits(self) -> int:
+        """The kinds of box (JUMP_AT_LIMIT | JUMP_BY_MEAN) split at jumps: split_jumps, or
+        (None) the jump probe's verdict at this texel size."""
         if self.split_jumps is not None:
-            return self.split_jumps
+            return JUMP_ANY * self.split_jumps if isinstance(self.split_jumps, bool) \
+                else int(self.split_jumps)
         if self._split_verdict is None:
             self._split_verdict = self._jump_split_pays()
         return self._split_verdict
 
-    def _jump_split_pays(self) -> bool:
-        """Whether splitting at jumps tightens this target's bounds enough to pay for the
-        two extra evaluations of each box across a jump: on a grid of JUMP_PROBES² boxes
-        of half a texel over the UV islands, the boxes across a jump must get at most
-        JUMP_GAIN of their plain width (median). Deterministic: a bake's every process
-        decides alike."""
+    def _jump_split_pays(self) -> int:
+        """The kinds of box for which splitting at jumps tightens this target's bounds
+        enough to pay for the two extra evaluations of each box across a jump, judged on a
+        grid of JUMP_PROBES² boxes over the UV islands (the median over the boxes across a
+        jump): JUMP_AT_LIMIT when, at half a texel, the split's bound is at most JUMP_GAIN
+        of the plain one; JUMP_BY_MEAN when, at a texel, the split's mean bound is at most
+        JUMP_FLAT of the plain bound (flat sides: the area shares certify the box).
+        Deterministic: a bake's every process decides alike."""
         if self.domain.triangles == 0:
-            return False
+            return 0
+        texel = np.asarray(self.domain.bump_texel)
+        half, _, _ = self._jump_probe(0.5 * texel)
+        whole, plain, mean = self._jump_probe(texel)
+        limit = half is not None and np.median(half[1] / half[0]) <= JUMP_GAIN
+        by_mean = whole is not None and np.median(mean / plain) <= JUMP_FLAT
+        return JUMP_AT_LIMIT * bool(limit or by_mean) | JUMP_BY_MEAN * bool(by_mean)
+
+    def _jump_probe(self, size: np.ndarray):
+        """((plain, split) widths, plain widths, split mean widths) of the probe boxes of
+        ``size`` across a jump (the split changed their bound or their mean), or Nones
+        when fewer than JUMP_MIN_BOXES are."""
         box = np.asarray(self.domain.island_bboxes(), dtype=np.float64).reshape(-1, 4)
         lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
-        size = 0.5 * np.asarray(self.domain.bump_texel)
         t = (np.arange(JUMP_PROBES) + 0.5) / JUMP_PROBES
         centres = lo + np.stack(np.meshgrid(t, t), axis=-1).reshape(-1, 2) * (hi - lo)
         blo, bhi = centres - 0.5 * size, centres + 0.5 * size
         counted = dict(self.simplifier.counters)  # the probe is not the bake's work
         try:
             self.split_jumps = False
-            plain = self.bounds(blo, bhi, "aa")
+            plain = self.bounds(blo, bhi, "aa", with_mean=True)
             self.split_jumps = True
-            split = self.bounds(blo, bhi, "aa")
+            split = self.bounds(blo, bhi, "aa", with_mean=True)
         finally:
             self.split_jumps = None
             self.simplifier.counters.update(counted)
         w_plain = (plain.hi - plain.lo).sum(axis=1)
         w_split = (split.hi - split.lo).sum(axis=1)
+        w_mean = (split.mean_hi - split.mean_lo).sum(axis=1)
         with np.errstate(invalid="ignore"):
-            tighter = np.isfinite(w_plain) & (w_plain > 0) & (w_split < w_plain)
-        if tighter.sum() < JUMP_MIN_BOXES:
-            return False
-        return bool(np.median(w_split[tighter] / w_plain[tighter]) <= JUMP_GAIN)
+            across = np.isfinite(w_plain) & (w_plain > 0) & (
+                (w_split < w_plain) | (w_mean < (plain.mean_hi - plain.mean_lo).sum(axis=1)))
+        if across.sum() < JUMP_MIN_BOXES:
+            return None, None, None
+        return (w_plain[across], w_split[across]), w_plain[across], w_mean[across]
 
     def set_texel_size(self, size: tuple[float, float]) -> None:
         """Bump nodes differentiate the height over one texel of this UV size (and the jump
@@ -390,7 +420,7 @@ class Sampler:
                 vals = tape.vals[reg] if plan is not None else None
                 recorder = (JumpRecorder(ar, m) if (
                     self.split_jumps is True if split_rows is None
-                    else split_rows[reg].any() and self._splits()) else None)
+                    else (split_rows[reg] & self._splits()).any()) else None)
                 try:
                     target, trace = simp.run(ar, ctx, plan, vals, inputs=(u, v),
                                              trace=use_tape)
@@ -400,10 +430,12 @@ class Sampler:
                 forms = list(target) if self.channels == 3 else [target]
                 box = [tuple(np.broadcast_to(b, (m,)) for b in ar.bounds(f)) for f in forms]
                 jumped = None if recorder is None else (
-                    recorder.jumped if split_rows is None else recorder.jumped & split_rows[reg])
+                    recorder.jumped if split_rows is None
+                    else recorder.jumped & ((split_rows[reg] & self._splits()) != 0))
+                jump_means = None
                 if jumped is not None and jumped.any():
-                    box = self._split_at_jumps(method, plan, vals, tri[rows], clo[rows],
-                                               chi[rows], jumped, box)
+                    box, jump_means = self._split_at_jumps(method, plan, vals, tri[rows],
+                                                           clo[rows], chi[rows], jumped, box)
                 runs = region_runs(reg)  # pairs are sorted by region within a group
                 for k, form in enumerate(forms):
                     blo, bhi = box[k]
@@ -416,6 +448,12 @@ class Sampler:
                         grad[reg[one], k] = fg[one]
                     if mean:
                         flo, fhi = mean_of_form(ar, form, u, v, blo, bhi, single[rows])
+                        if jump_means is not None:  # a box inside one triangle only
+                            jlo, jhi = jump_means[k]
+                            one = single[rows]
+                            jlo, jhi = np.fmax(flo, jlo), np.fmin(fhi, jhi)
+                            one &= jlo <= jhi  # not crossed by rounding at zero width
+                            flo, fhi = np.where(one, jlo, flo), np.where(one, jhi, fhi)
                         join_by_region(np.minimum, mlo[:, k], reg, flo, runs)
                         join_by_region(np.maximum, mhi[:, k], reg, fhi, runs)
                         if multi is not None:
