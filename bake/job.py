@@ -263,7 +263,7 @@ class BakeJob(SlicedJob):
         s = self.settings
         size = _size(s.resolution) if s.resolution != "auto" else (self._auto_n,) * 2
         level, deepest = kw["max_level"], _log2_ceil(max(size)) + DEEPEST_SUBTEXEL
-        step = DEEPEN_SHARE / max(deepest - level, 1)
+        step = DEEPEN_SHARE / (max(deepest - level, 1) + 1)  # the levels, and a trial
         rounds, before, scope = [], None, None
         while s.max_depth is None and level < deepest:
             excess = rasterize(leaves, *size).error - s.tolerance
@@ -287,9 +287,9 @@ class BakeJob(SlicedJob):
             level, before = to, int((over & scope).sum())
             over = int(over.sum())
             roots = (leaves.box_lo[deeper], leaves.box_hi[deeper], leaves.level[deeper])
-            at = start + step * len(rounds)
+            at, end = (start + step * k for k in (len(rounds), len(rounds) + 1))
             more, stats = yield from self._refinement(
-                dict(kw, max_level=level, max_regions=room), roots, at, at + step,
+                dict(kw, max_level=level, max_regions=room), roots, at, end,
                 f"refining to depth {level} where the tolerance needs it ({over} texels)")
             self._count(stats, counters)
             rounds.append({"level": level, "texels_over": over, "leaves": int(deeper.sum()),
