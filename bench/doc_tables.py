@@ -444,6 +444,21 @@ def levels_md(res: dict) -> str:
                              f"{_load_note(res['machine'])}.\n")
 
 
+def jumps_md(res: dict) -> str:
+    """bench/bench_jumps.py: each material baked plain, split at jumps, and by default."""
+    head = ["material", "res", "bake", "split at jumps", "evaluations", "certified max",
+            "texels over", "deeper levels (texels over before each)", "s"]
+    rows = []
+    for r in res["runs"]:
+        deeper = ", ".join(f"{d['level']}{' trial' if d['trial'] else ''} "
+                           f"({d['texels_over']})" for d in r["deepened"]) or "–"
+        rows.append([r["material"], f"{r['resolution']}²", r["way"], r["split"],
+                     f"{r['area_samples']:,}", _g(r["certified_max"]),
+                     f"{r['over_tolerance']:,}", deeper, f"{r['seconds']:.1f}"])
+    return _table(head, rows) + (f"\nTolerance 1/{round(1 / res['tolerance'])}, one process "
+                                 f"each, {_load_note(res['machine'])}.\n")
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "aa_core": lambda: aa_core_md(load("aa_core")),
     "table1": lambda: table1_md(load("table1")),
@@ -462,6 +477,7 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "linear": lambda: linear_md(load("linear")),
     "width": lambda: width_md(load("width")),
     "levels": lambda: levels_md(load("levels")),
+    "jumps": lambda: jumps_md(load("jumps")),
 }
 # the tables of stability_measure.py's sections that docs/stability.md shows
 STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap", 0),
@@ -470,7 +486,7 @@ STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap"
 BLOCKS.update({f"stability-{sec}-{i}": (lambda sec=sec, i=i: stability_md(sec, i))
                for sec, i in STABILITY})
 DATA_FILES = ("aa_core", "table1", "bake_vs_cycles", "noise", "tape", "demo", "lightfield",
-              "memory", "stability", "jobs", "linear", "width", "levels")
+              "memory", "stability", "jobs", "linear", "width", "levels", "jumps")
 
 
 def blocks(text: str) -> list[tuple[str, str]]:

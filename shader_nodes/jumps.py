@@ -31,6 +31,7 @@ from .mean_bounds import _affine_parts, linear_of_form
 
 COMPARISONS = ("lt", "le")  # gt and ge call them with the arguments swapped
 SHARE_SLACK = 1e-9  # >= the area share the rounding of the box coordinates can move
+MOMENT_SLACK = 1e-8  # >= the error of `moments` (its cancellation, or its B = 0 limit)
 
 
 class _Hooks:
@@ -93,6 +94,7 @@ class JumpSplitter(_Hooks):
         self.split = np.zeros(m, dtype=bool)
         self.share_lo = np.full(m, np.nan)
         self.share_hi = np.full(m, np.nan)
+        self.moment = np.full((m, 2, 2), np.nan)  # (box, axis, lo/hi)
         self._uv = (u, v, half)
 
     def _now(self, jump: np.ndarray, same: np.ndarray | bool = True) -> np.ndarray:
@@ -129,12 +131,19 @@ class JumpSplitter(_Hooks):
             return
         m = self.m
         lo, hi, g = (a[:m] for a in linear_of_form(x, u, v, 2 * m))
-        reach = np.abs(g) * half  # g . d spans [-(a + b), a + b]
+        reach = g * half  # g . d = a X + b Y, X and Y uniform on [-1, 1]
+        a, b = np.abs(reach[:, 0]), np.abs(reach[:, 1])
         with np.errstate(invalid="ignore"):
-            s_lo = shares(reach[:, 0], reach[:, 1], k - hi, closed=False)
-            s_hi = shares(reach[:, 0], reach[:, 1], k - lo, closed=True)
-        self.share_lo[now] = np.clip(s_lo - SHARE_SLACK, 0.0, 1.0)[now]
-        self.share_hi[now] = np.clip(s_hi + SHARE_SLACK, 0.0, 1.0)[now]
+            s_lo = np.clip(shares(a, b, k - hi, closed=False) - SHARE_SLACK, 0.0, 1.0)
+            s_hi = np.clip(shares(a, b, k - lo, closed=True) + SHARE_SLACK, 0.0, 1.0)
+            # the first moment of the side: the inner half-plane's, and at most the band's
+            # share times the box's half size for what the band adds to it
+            for axis, (p, q) in enumerate(((a, b), (b, a))):
+                inner = np.sign(reach[:, axis]) * moments(p, q, k - hi) * half[:, axis]
+                spread = ((s_hi - s_lo) + MOMENT_SLACK) * half[:, axis]
+                self.moment[now, axis, 0] = (inner - spread)[now]
+                self.moment[now, axis, 1] = (inner + spread)[now]
+        self.share_lo[now], self.share_hi[now] = s_lo[now], s_hi[now]
 
 
 def shares(a: np.ndarray, b: np.ndarray, t: np.ndarray, closed: bool) -> np.ndarray:
@@ -151,6 +160,47 @@ def shares(a: np.ndarray, b: np.ndarray, t: np.ndarray, closed: bool) -> np.ndar
         s = np.where(t <= -(big + small), 0.0, np.where(t >= big + small, 1.0, s))
     step = (t >= 0.0) if closed else (t > 0.0)
     return np.where(big > 0.0, s, step.astype(np.float64))
+
+
+def moments(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """E[X 1{a X + b Y < t}] for X, Y uniform on [-1, 1] (a, b >= 0): the first moment
+    along X of a half-plane in the box, within MOMENT_SLACK. For fixed Y it is
+    -(1 - q^2)+ / 4 with q = (t - b Y) / a; averaged over Y that is an integral of
+    (1 - w^2)+, s - s^3 / 3 at the clipped ends (docs/design.md, "Across a jump"). Where
+    b < 1e-8 a, the b = 0 value, off by at most b / (2 a)."""
+    def primitive(w):
+        c = np.clip(w, -1.0, 1.0)
+        return c - c**3 / 3.0
+
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        thin = b < 1e-8 * a
+        q = t / a
+        flat = np.maximum(1.0 - q * q, 0.0)
+        spread = a / (2.0 * b) * (primitive((t + b) / a) - primitive((t - b) / a))
+        out = -0.25 * np.where(thin, flat, spread)
+    return np.where(a > 0.0, np.nan_to_num(out, nan=0.0), 0.0)
+
+
+def linear_mean_across(share_lo: np.ndarray, share_hi: np.ndarray, moment: np.ndarray,
+                       first: tuple, second: tuple, offset: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds on the box mean s m1 + (1 - s) m2 when each side's form is linear: f_i in
+    [lo_i, hi_i] + g_i . d (``first``, ``second``: (lo, hi, g (m, 2)) from
+    `mean_bounds.linear_of_form`). The side y < 0 has share s and first moment M (per
+    axis, ``moment`` (m, 2, 2) lo/hi, as a share of the box), the other side -M + the
+    box centre's offset from the forms' centre (``offset`` (m, 2) bound on it): the mean
+    is s [lo1, hi1] + (1 - s) [lo2, hi2] + (g1 - g2) . M + g2 . offset."""
+    lo, hi = mean_across(share_lo, share_hi, first[:2], second[:2])
+    dg = first[2] - second[2]
+    with np.errstate(invalid="ignore", over="ignore"):
+        ends = dg[:, :, None] * moment
+        tilt_lo = np.min(ends, axis=2).sum(axis=1)
+        tilt_hi = np.max(ends, axis=2).sum(axis=1)
+        shift = (np.abs(second[2]) * offset).sum(axis=1)
+        mag = np.abs(ends).max(axis=2).sum(axis=1)
+        lo = lo + tilt_lo - shift - 4 * 2.0**-53 * (np.abs(lo) + mag) - 1e-300
+        hi = hi + tilt_hi + shift + 4 * 2.0**-53 * (np.abs(hi) + mag) + 1e-300
+    return np.where(np.isnan(lo), -np.inf, lo), np.where(np.isnan(hi), np.inf, hi)
 
 
 def mean_across(share_lo: np.ndarray, share_hi: np.ndarray, first: tuple, second: tuple

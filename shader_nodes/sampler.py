@@ -14,7 +14,7 @@ from ..aa_core import RANGE_METHODS
 from . import ir, mesh, udim
 from .contract import JUMP_ANY, JUMP_AT_LIMIT, JUMP_BY_MEAN, Bounds, Capabilities
 from .errors import UnsupportedOptionError
-from .jumps import JumpRecorder, JumpSplitter, mean_across
+from .jumps import JumpRecorder, JumpSplitter, linear_mean_across, mean_across
 from .mean_bounds import (
     apply_multi_means,
     input_weights,
@@ -293,14 +293,29 @@ class Sampler:
                 hi[rows] = np.fmin(bhi[rows], np.maximum(shi[:m], shi[m:]))
             out.append((lo, hi))
             if symbolic:
-                mlo, mhi = np.full(len(blo), -np.inf), np.full(len(blo), np.inf)
-                has = ~np.isnan(splitter.share_lo)
-                jlo, jhi = mean_across(splitter.share_lo[has], splitter.share_hi[has],
-                                       (slo[:m][has], shi[:m][has]),
-                                       (slo[m:][has], shi[m:][has]))
-                mlo[rows[has]], mhi[rows[has]] = jlo, jhi
-                means.append((mlo, mhi))
+                means.append(self._mean_across(splitter, form, u, v, clo[rows], chi[rows],
+                                               (slo, shi), rows, len(blo)))
         return out, means
+
+    @staticmethod
+    def _mean_across(splitter, form, u, v, clo, chi, bounds, rows, n):
+        """Per pair row, (lo, hi) of the mean of one channel over the boxes split at a
+        jump (unbounded elsewhere): the sides' pointwise bounds weighted by their area
+        shares, intersected with their linear parts weighted by the shares and moments."""
+        m = splitter.m
+        has = ~np.isnan(splitter.share_lo)
+        s_lo, s_hi = splitter.share_lo[has], splitter.share_hi[has]
+        slo, shi = bounds
+        jlo, jhi = mean_across(s_lo, s_hi, (slo[:m][has], shi[:m][has]),
+                               (slo[m:][has], shi[m:][has]))
+        flo, fhi, grad = linear_of_form(form, u, v, 2 * m)
+        offset = 2.0**-51 * (np.abs(clo) + np.abs(chi))[has] + 1e-300
+        llo, lhi = linear_mean_across(
+            s_lo, s_hi, splitter.moment[has], (flo[:m][has], fhi[:m][has], grad[:m][has]),
+            (flo[m:][has], fhi[m:][has], grad[m:][has]), offset)
+        mlo, mhi = np.full(n, -np.inf), np.full(n, np.inf)
+        mlo[rows[has]], mhi[rows[has]] = np.fmax(jlo, llo), np.fmin(jhi, lhi)
+        return mlo, mhi
 
     def _splits(self) -> int:
         """The kinds of box (JUMP_AT_LIMIT | JUMP_BY_MEAN) split at jumps: split_jumps, or
@@ -324,8 +339,10 @@ class Sampler:
             return 0
         texel = np.asarray(self.domain.bump_texel)
         half, _, _ = self._jump_probe(0.5 * texel)
+        if half is None:  # no jumps to speak of: spare the second probe
+            return 0
         whole, plain, mean = self._jump_probe(texel)
-        limit = half is not None and np.median(half[1] / half[0]) <= JUMP_GAIN
+        limit = np.median(half[1] / half[0]) <= JUMP_GAIN
         by_mean = whole is not None and np.median(mean / plain) <= JUMP_FLAT
         return JUMP_AT_LIMIT * bool(limit or by_mean) | JUMP_BY_MEAN * bool(by_mean)
 

@@ -16,12 +16,16 @@ SLOPE, V_SLOPE, OFFSET, HEIGHT = 7.3, 3.1, 0.05, 0.1
 
 def _sawtooth():
     """HEIGHT fract(SLOPE u + V_SLOPE v + OFFSET): jumps of HEIGHT along slanted lines,
-    too high for the default depth to certify the texels they cross."""
+    too high for the default depth to certify the texels they cross when boxes are not
+    bounded across the jump (split_jumps False: the depth alone must do it; with the
+    split, each side's linear part certifies these texels at the default depth)."""
     g, u, v = ir_uv_graph("saw")
     x = ir_math(g, "X", "MULTIPLY_ADD", u, SLOPE,
                 ir_math(g, "X2", "MULTIPLY_ADD", v, V_SLOPE, OFFSET))
-    return ir_value_sampler(g, ir_math(g, "Out", "MULTIPLY", ir_math(g, "F", "FRACT", x),
-                                       HEIGHT))
+    sampler = ir_value_sampler(g, ir_math(g, "Out", "MULTIPLY",
+                                          ir_math(g, "F", "FRACT", x), HEIGHT))
+    sampler.split_jumps = False
+    return sampler
 
 
 def _exact_means(res: int, rows: int = 512) -> np.ndarray:

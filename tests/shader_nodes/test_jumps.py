@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from affine_bake.shader_nodes.contract import JUMP_AT_LIMIT, JUMP_BY_MEAN
-from affine_bake.shader_nodes.jumps import mean_across, shares
+from affine_bake.shader_nodes.jumps import mean_across, moments, shares
 from affine_bake.tests.support.stability_util import (
     dense_points,
     ir_math,
@@ -35,6 +35,8 @@ def _sampler(after: str):
     elif after == "twice":  # a second fract of a shifted copy: its own jump elsewhere
         out = ir_math(g, "Out", "ADD", f, ir_math(g, "G", "FRACT",
                                                   ir_math(g, "Y", "ADD", x, 0.5)))
+    elif after == "fast":  # sin(40 fract(x)): the sides themselves swing within a texel
+        out = ir_math(g, "Out", "SINE", ir_math(g, "S", "MULTIPLY", f, 40.0))
     elif after == "step":  # fract(x) > 0.5: 1 just below the jump, 0 just above
         out = ir_math(g, "Out", "GREATER_THAN", f, 0.5)
     else:
@@ -82,13 +84,15 @@ def test_a_smooth_function_of_fract_is_tight_across_its_jump():
     assert np.median(w_split) < 0.7
 
 
-@pytest.mark.parametrize("after,kinds", [("sine", JUMP_AT_LIMIT),
+@pytest.mark.parametrize("after,kinds", [("fast", JUMP_AT_LIMIT),
+                                         ("sine", JUMP_AT_LIMIT | JUMP_BY_MEAN),
                                          ("step", JUMP_AT_LIMIT | JUMP_BY_MEAN)])
 def test_the_probe_splits_where_it_tightens_the_bounds(after, kinds):
     """Left to decide (split_jumps None), a sampler splits the boxes it keeps when its probe
-    boxes across a jump get much tighter (sin after fract); a step after fract (1 on one
-    side, 0 on the other) gets no tighter pointwise, but its mean does: the sides are
-    flat, and the boxes inside a texel are split too."""
+    boxes across a jump get much tighter, and the boxes inside a texel too when their mean
+    does: sin(2.5 fract(x)) (each side linear over a texel) and a step after fract (1 on
+    one side, 0 on the other: no tighter pointwise, but flat sides); not sin(40 fract(x)),
+    whose sides swing within a texel."""
     s = _sampler(after)
     s.split_jumps = None
     s.set_texel_size((1 / 128, 1 / 128))
@@ -167,3 +171,35 @@ def test_mean_across_is_the_hull_over_the_shares():
     assert lo[0] == pytest.approx(-0.6, abs=1e-14) and lo[0] <= -0.6
     assert hi[0] == pytest.approx(0.6, abs=1e-14) and hi[0] >= 0.6
     assert lo[1] == -np.inf
+
+
+def test_moments_are_the_first_moment_of_a_half_plane_in_a_box():
+    """moments(a, b, t) = E[X 1{a X + b Y < t}], X, Y uniform on [-1, 1]: against a fine
+    grid, with b = 0, b tiny beside a, and a = 0 (no moment along X)."""
+    rng = np.random.default_rng(4)
+    a = np.r_[rng.uniform(0, 2, 300), 0.7, 0.7, 0.0]
+    b = np.r_[rng.uniform(0, 2, 300), 0.0, 1e-10, 0.5]
+    t = np.r_[rng.uniform(-3, 3, 300), 0.2, -0.3, 0.1]
+    k = 1000
+    x = (np.arange(k) + 0.5) / k * 2 - 1
+    z = a[:, None, None] * x[None, :, None] + b[:, None, None] * x[None, None, :]
+    grid = (x[None, :, None] * (z < t[:, None, None])).mean(axis=(1, 2))
+    assert np.all(np.abs(moments(a, b, t) - grid) <= 2.0 / k * 2 + 1e-8)
+
+
+def test_a_smooth_function_of_fract_has_a_tight_mean_across_its_jump():
+    """sin(2.5 fract(x)) over boxes of a texel at 128 across its jump: each side's linear
+    part, weighted by the side's share and first moment, bounds the mean to a fraction of
+    the sides' pointwise hull, and to well under the plain mean bound."""
+    s = _sampler("sine")
+    blo, bhi = _boxes(1 / 128, n=400, seed=9)
+    split = s.bounds(blo, bhi, "aa", with_mean=True)
+    s.split_jumps = False
+    plain = s.bounds(blo, bhi, "aa", with_mean=True)
+    one_triangle = (blo[:, 0] >= bhi[:, 1]) | (bhi[:, 0] <= blo[:, 1])
+    across = one_triangle & ((plain.hi - plain.lo)[:, 0] > 0.9)
+    assert across.sum() > 20
+    w_mean = (split.mean_hi - split.mean_lo)[across, 0]
+    w_sides = (split.hi - split.lo)[across, 0]
+    assert np.median(w_mean / w_sides) < 0.2
+    assert np.median(w_mean) < 0.1 * np.median((plain.mean_hi - plain.mean_lo)[across, 0])
