@@ -16,7 +16,6 @@ OUT/jumps.json (default docs/data).
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -25,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import materials  # noqa: E402
-from record import DATA, machine, write  # noqa: E402
+from record import machine, material_args, write  # noqa: E402
 
 from affine_bake import api  # noqa: E402
 from affine_bake.bake import bake_texture  # noqa: E402
@@ -54,21 +53,16 @@ def bake(name: str, resolution: int, way: str) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", nargs="*", default=list(DEFAULT), help="MATERIAL:RESOLUTION")
-    ap.add_argument("--out", type=Path, default=DATA)
-    args = ap.parse_args(argv)
+    specs, out = material_args(__doc__, DEFAULT, argv)
     result = {"machine": machine(), "tolerance": TOLERANCE, "runs": []}
-    for spec in args.only:
-        name, res = spec.split(":")
+    for name, res in specs:
         for way in ("plain", "split", "default"):
-            run = {"material": name, "resolution": int(res), **bake(name, int(res), way)}
-            print(f"{spec} {way}: {run['seconds']:.1f} s, {run['area_samples']} evaluations, "
-                  f"{run['over_tolerance']} over", flush=True)
+            run = {"material": name, "resolution": res, **bake(name, res, way)}
+            print(f"{name}:{res} {way}: {run['seconds']:.1f} s, {run['area_samples']} "
+                  f"evaluations, {run['over_tolerance']} over", flush=True)
             result["runs"].append(run)
-    write(args.out / "jumps.json", result)
+    write(out / "jumps.json", result)
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

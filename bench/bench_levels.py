@@ -15,7 +15,6 @@ OUT/levels.json (default docs/data).
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -24,7 +23,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import materials  # noqa: E402
-from record import DATA, machine, write  # noqa: E402
+from record import machine, material_args, write  # noqa: E402
 
 from affine_bake import api  # noqa: E402
 from affine_bake.bake import BakeSettings, bake_texture  # noqa: E402
@@ -70,20 +69,15 @@ def measure(name: str, resolution: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", nargs="*", default=list(DEFAULT), help="MATERIAL:RESOLUTION")
-    ap.add_argument("--out", type=Path, default=DATA)
-    args = ap.parse_args(argv)
+    specs, out = material_args(__doc__, DEFAULT, argv)
     result = {"machine": machine(), "tolerance": TOLERANCE, "runs": []}
-    for spec in args.only:
-        name, res = spec.split(":")
-        run = measure(name, int(res))
-        print(f"{spec}: {run['seconds']:.1f} s, {run['regions_per_texel']:.2f} regions/texel",
-              flush=True)
+    for name, res in specs:
+        run = measure(name, res)
+        print(f"{name}:{res}: {run['seconds']:.1f} s, {run['regions_per_texel']:.2f} "
+              "regions/texel", flush=True)
         result["runs"].append(run)
-    write(args.out / "levels.json", result)
+    write(out / "levels.json", result)
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import datetime as _dt
 import json
 import os
@@ -44,3 +45,15 @@ def write(path: Path, result: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=1, default=str) + "\n")
     print(f"wrote {path}", flush=True)
+
+
+def material_args(doc: str, default: tuple[str, ...], argv: list[str] | None = None
+                  ) -> tuple[list[tuple[str, int]], Path]:
+    """([(material, resolution)], output folder) from ``--only MATERIAL:RESOLUTION ...``
+    (default ``default``) and ``--out`` (default docs/data)."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--only", nargs="*", default=list(default), help="MATERIAL:RESOLUTION")
+    ap.add_argument("--out", type=Path, default=DATA)
+    args = ap.parse_args(argv)
+    return [(spec.split(":")[0], int(spec.split(":")[1])) for spec in args.only], args.out
+

@@ -128,17 +128,23 @@ def test_means_across_a_jump_contain_the_box_means(method, after):
     assert np.all(lo >= plain.mean_lo[:, 0]) and np.all(hi <= plain.mean_hi[:, 0])
 
 
+def _texel_boxes(after: str, seed: int):
+    """(split, plain) bounds with means of 400 boxes of 1/128, and which boxes lie inside
+    one triangle (the plane's diagonal u = v splits the others)."""
+    s = _sampler(after)
+    blo, bhi = _boxes(1 / 128, n=400, seed=seed)
+    split = s.bounds(blo, bhi, "aa", with_mean=True)
+    s.split_jumps = False
+    plain = s.bounds(blo, bhi, "aa", with_mean=True)
+    return split, plain, (blo[:, 0] >= bhi[:, 1]) | (bhi[:, 0] <= blo[:, 1])
+
+
 def test_a_step_between_flat_sides_is_certified_by_its_mean():
     """fract(x) > 0.5 across its step: every box inside one triangle (the plane's diagonal
     u = v splits the others) gets a mean bound narrower than 2e-3 (the step's share of the
     box is known up to the rest of x's form: Cycles' UV rounding), where the plain mean
     bound is [0, 1]."""
-    s = _sampler("step")
-    blo, bhi = _boxes(1 / 128, n=400, seed=7)
-    split = s.bounds(blo, bhi, "aa", with_mean=True)
-    s.split_jumps = False
-    plain = s.bounds(blo, bhi, "aa", with_mean=True)
-    one_triangle = (blo[:, 0] >= bhi[:, 1]) | (bhi[:, 0] <= blo[:, 1])
+    split, plain, one_triangle = _texel_boxes("step", seed=7)
     across = one_triangle & ((plain.mean_hi - plain.mean_lo)[:, 0] > 0.5)
     assert across.sum() > 30
     assert np.all((split.mean_hi - split.mean_lo)[across, 0] < 2e-3)
@@ -191,12 +197,7 @@ def test_a_smooth_function_of_fract_has_a_tight_mean_across_its_jump():
     """sin(2.5 fract(x)) over boxes of a texel at 128 across its jump: each side's linear
     part, weighted by the side's share and first moment, bounds the mean to a fraction of
     the sides' pointwise hull, and to well under the plain mean bound."""
-    s = _sampler("sine")
-    blo, bhi = _boxes(1 / 128, n=400, seed=9)
-    split = s.bounds(blo, bhi, "aa", with_mean=True)
-    s.split_jumps = False
-    plain = s.bounds(blo, bhi, "aa", with_mean=True)
-    one_triangle = (blo[:, 0] >= bhi[:, 1]) | (bhi[:, 0] <= blo[:, 1])
+    split, plain, one_triangle = _texel_boxes("sine", seed=9)
     across = one_triangle & ((plain.hi - plain.lo)[:, 0] > 0.9)
     assert across.sum() > 20
     w_mean = (split.mean_hi - split.mean_lo)[across, 0]
