@@ -31,6 +31,8 @@ METHODS = RANGE_METHODS
 JUMP_PROBES = 32     # per axis: the jump probe's grid of boxes
 JUMP_GAIN = 0.7      # the split pays when jump boxes get at most this share of their width
 JUMP_FLAT = 0.05     # and its mean pays when their mean gets at most this share of it
+JUMP_PROBE_MIN = 1 / 128  # texels are doubled up to this while too few probe boxes cross
+# a jump (a split that pays on larger boxes pays on smaller ones, whose sides vary less)
 JUMP_MIN_BOXES = 4   # ... on at least this many probe boxes
 
 
@@ -333,12 +335,17 @@ class Sampler:
         grid of JUMP_PROBES² boxes over the UV islands (the median over the boxes across a
         jump): JUMP_AT_LIMIT when, at half a texel, the split's bound is at most JUMP_GAIN
         of the plain one; JUMP_BY_MEAN when, at a texel, the split's mean bound is at most
-        JUMP_FLAT of the plain bound (flat sides: the area shares certify the box).
+        JUMP_FLAT of the plain bound (flat or linear sides: the area shares and moments
+        certify the box). Where fewer than JUMP_MIN_BOXES boxes cross a jump, the boxes are
+        doubled, up to a texel of JUMP_PROBE_MIN.
         Deterministic: a bake's every process decides alike."""
         if self.domain.triangles == 0:
             return 0
         texel = np.asarray(self.domain.bump_texel)
         half, _, _ = self._jump_probe(0.5 * texel)
+        while half is None and texel.max() < JUMP_PROBE_MIN:  # too few boxes across: larger
+            texel = 2.0 * texel
+            half, _, _ = self._jump_probe(0.5 * texel)
         if half is None:  # no jumps to speak of: spare the second probe
             return 0
         whole, plain, mean = self._jump_probe(texel)
