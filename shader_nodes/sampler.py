@@ -336,50 +336,66 @@ class Sampler:
         jump): JUMP_AT_LIMIT when, at half a texel, the split's bound is at most JUMP_GAIN
         of the plain one; JUMP_BY_MEAN when, at a texel, the split's mean bound is at most
         JUMP_FLAT of the plain bound (flat or linear sides: the area shares and moments
-        certify the box). Where fewer than JUMP_MIN_BOXES boxes cross a jump, the boxes are
-        doubled, up to a texel of JUMP_PROBE_MIN.
-        Deterministic: a bake's every process decides alike."""
+        certify the box; tried only when it holds at half a texel). Where fewer than
+        JUMP_MIN_BOXES boxes cross a jump, the boxes are doubled, up to a texel of
+        JUMP_PROBE_MIN, unless no box of that size jumps at all. Deterministic: a bake's
+        every process decides alike."""
         if self.domain.triangles == 0:
             return 0
         texel = np.asarray(self.domain.bump_texel)
-        half, _, _ = self._jump_probe(0.5 * texel)
-        while half is None and texel.max() < JUMP_PROBE_MIN:  # too few boxes across: larger
-            texel = 2.0 * texel
-            half, _, _ = self._jump_probe(0.5 * texel)
-        if half is None:  # no jumps to speak of: spare the second probe
+        half = self._jump_probe(0.5 * texel, mean=True)
+        if len(half[0]) < JUMP_MIN_BOXES and texel.max() < JUMP_PROBE_MIN \
+                and not self._jump_probe(0.5 * np.full(2, JUMP_PROBE_MIN), only_jumps=True):
+            return 0  # no jump even across the largest probe boxes: spare the doubling
+        while len(half[0]) < JUMP_MIN_BOXES and texel.max() < JUMP_PROBE_MIN:
+            texel = 2.0 * texel  # few boxes cross a jump: larger boxes
+            half = self._jump_probe(0.5 * texel, mean=True)
+        if len(half[0]) < JUMP_MIN_BOXES:
             return 0
-        whole, plain, mean = self._jump_probe(texel)
         limit = np.median(half[1] / half[0]) <= JUMP_GAIN
-        by_mean = whole is not None and np.median(mean / plain) <= JUMP_FLAT
+        by_mean = np.median(half[2] / half[0]) <= JUMP_FLAT  # smaller boxes: flatter sides
+        if by_mean:
+            whole = self._jump_probe(texel, mean=True)
+            by_mean = (len(whole[0]) >= JUMP_MIN_BOXES
+                       and np.median(whole[2] / whole[0]) <= JUMP_FLAT)
         return JUMP_AT_LIMIT * bool(limit or by_mean) | JUMP_BY_MEAN * bool(by_mean)
 
-    def _jump_probe(self, size: np.ndarray):
-        """((plain, split) widths, plain widths, split mean widths) of the probe boxes of
-        ``size`` across a jump (the split changed their bound or their mean), or Nones
-        when fewer than JUMP_MIN_BOXES are."""
+    def _jump_probe(self, size: np.ndarray, mean: bool = False, only_jumps: bool = False):
+        """(plain widths, split widths, split mean widths or None) of the probe boxes of
+        ``size`` across a jump: a run with the recorder notes the boxes that jump, only
+        they are evaluated again, plain and split, and those the split changed are kept.
+        ``only_jumps``: whether any box jumps, from the first run alone."""
         box = np.asarray(self.domain.island_bboxes(), dtype=np.float64).reshape(-1, 4)
         lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
         t = (np.arange(JUMP_PROBES) + 0.5) / JUMP_PROBES
         centres = lo + np.stack(np.meshgrid(t, t), axis=-1).reshape(-1, 2) * (hi - lo)
         blo, bhi = centres - 0.5 * size, centres + 0.5 * size
         counted = dict(self.simplifier.counters)  # the probe is not the bake's work
+        jumped = np.zeros(len(blo), dtype=bool)
         try:
-            self.split_jumps = False
-            plain = self.bounds(blo, bhi, "aa", with_mean=True)
+            self.split_jumps = False  # which boxes jump: the recorder alone
+            self._evaluate(blo, bhi, "aa", 4096, weights=False, mean=False, tape=None,
+                           want_tape=False, linear=False, split_rows=None, jumped_out=jumped)
+            if only_jumps:
+                return bool(jumped.any())
+            lo, hi = blo[jumped], bhi[jumped]
+            plain = self.bounds(lo, hi, "aa", with_mean=mean)
             self.split_jumps = True
-            split = self.bounds(blo, bhi, "aa", with_mean=True)
+            split = self.bounds(lo, hi, "aa", with_mean=mean)
         finally:
             self.split_jumps = None
             self.simplifier.counters.update(counted)
         w_plain = (plain.hi - plain.lo).sum(axis=1)
         w_split = (split.hi - split.lo).sum(axis=1)
-        w_mean = (split.mean_hi - split.mean_lo).sum(axis=1)
         with np.errstate(invalid="ignore"):
-            across = np.isfinite(w_plain) & (w_plain > 0) & (
-                (w_split < w_plain) | (w_mean < (plain.mean_hi - plain.mean_lo).sum(axis=1)))
-        if across.sum() < JUMP_MIN_BOXES:
-            return None, None, None
-        return (w_plain[across], w_split[across]), w_plain[across], w_mean[across]
+            ok = np.isfinite(w_plain) & (w_plain > 0)
+            changed = w_split < w_plain  # the jump was a jump, not a rounding tie
+            w_mean = None
+            if mean:
+                w_mean = (split.mean_hi - split.mean_lo).sum(axis=1)
+                changed |= w_mean < (plain.mean_hi - plain.mean_lo).sum(axis=1)
+        keep = ok & changed
+        return w_plain[keep], w_split[keep], None if w_mean is None else w_mean[keep]
 
     def set_texel_size(self, size: tuple[float, float]) -> None:
         """Bump nodes differentiate the height over one texel of this UV size (and the jump
@@ -398,7 +414,8 @@ class Sampler:
 
     def _evaluate(self, uv_lo, uv_hi, method: str, chunk: int, weights: bool, mean: bool,
                   tape: Tape | None, want_tape: bool, linear: bool,
-                  split_rows: np.ndarray | None) -> Bounds:
+                  split_rows: np.ndarray | None, jumped_out: np.ndarray | None = None
+                  ) -> Bounds:
         if method not in METHODS:
             raise ValueError(f"method {method!r} is not one of {METHODS}")
         uv_lo = np.asarray(uv_lo, dtype=np.float64).reshape(-1, 2)
@@ -442,9 +459,9 @@ class Sampler:
                 u, v = ar.inputs(clo[rows], chi[rows])
                 ctx = self.domain.context(ar, tri[rows], u, v)
                 vals = tape.vals[reg] if plan is not None else None
-                recorder = (JumpRecorder(ar, m) if (
-                    self.split_jumps is True if split_rows is None
-                    else (split_rows[reg] & self._splits()).any()) else None)
+                splits = (self.split_jumps is True if split_rows is None
+                          else (split_rows[reg] & self._splits()).any())
+                recorder = JumpRecorder(ar, m) if splits or jumped_out is not None else None
                 try:
                     target, trace = simp.run(ar, ctx, plan, vals, inputs=(u, v),
                                              trace=use_tape)
@@ -457,7 +474,9 @@ class Sampler:
                     recorder.jumped if split_rows is None
                     else recorder.jumped & ((split_rows[reg] & self._splits()) != 0))
                 jump_means = None
-                if jumped is not None and jumped.any():
+                if jumped_out is not None:
+                    jumped_out[reg[recorder.jumped]] = True
+                if splits and jumped.any():
                     box, jump_means = self._split_at_jumps(method, plan, vals, tri[rows],
                                                            clo[rows], chi[rows], jumped, box)
                 runs = region_runs(reg)  # pairs are sorted by region within a group
