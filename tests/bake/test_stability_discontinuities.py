@@ -138,9 +138,11 @@ def test_point_sampling_misses_jumps():
 
 @pytest.mark.parametrize("name", ["checker", "wave_saw"])
 def test_bake_reports_jumps(name):
-    """The baker refines a jump to max_depth, then keeps the straddling leaves (flag LIMIT)
-    and counts their texels in pixels_over_tolerance; texels hold the sampled texel mean,
-    nothing is NaN, and the bake stays within its region budget."""
+    """The baker refines a jump to the default depth (1/8 texel), then deeper only where
+    the tolerance needs it (stats.deepened, at most 1/64 texel), keeps the straddling
+    leaves it cannot certify (flag LIMIT) and counts their texels in
+    pixels_over_tolerance; texels hold the sampled texel mean, nothing is NaN, and the
+    bake stays within its region budget."""
     from affine_bake.bake import bake_texture
 
     obj = su.fresh_plane()
@@ -150,10 +152,14 @@ def test_bake_reports_jumps(name):
     r = bake_texture(s, resolution=16, method="aa", margin=0)
     assert time.perf_counter() - t < 60
     st = r.stats
-    assert st["max_depth_reached"] <= 4 + 3  # log2(16) + subtexel_levels
-    assert st["pixels_over_tolerance"] > 0
-    assert st["certified_max_error"] > st["tolerance"]
-    assert st["area_samples"] <= 4 * 16 * 16 * 64  # at most 1/8-texel leaves everywhere
+    assert st["max_depth_reached"] <= 4 + 6  # log2(16) + DEEPEST_SUBTEXEL
+    deeper = st["deepened"]
+    assert deeper and st["max_depth_reached"] == max(d["level"] for d in deeper)
+    over = st["pixels_over_tolerance"]
+    if over:  # what stays over is at the limit, and said so
+        assert st["certified_max_error"] > st["tolerance"]
+        assert any(f"level {st['max_depth_reached']}" in w for w in st["warnings"])
+    assert st["area_samples"] <= 4 * 16 * 16 * 64  # below 1/8-texel leaves everywhere
     chk = su.check_bake(s, r)
     assert chk["nan_value"] == 0 and chk["nan_bounds"] == 0
     assert chk["outside"] == 0
