@@ -176,10 +176,12 @@ class BakeJob(SlicedJob):
             size = self._mc_size()
             texels = yield from self._mc(size, counters)
         else:
-            leaves = yield from self._refine(counters, extra)
+            leaves, texels = yield from self._refine(counters, extra)
             size = self._aa_size(leaves, extra)
-            yield REFINE_SHARE + 0.02, f"rasterising {len(leaves)} leaves at {size[0]}x{size[1]}"
-            texels = rasterize(leaves, *size)
+            if texels is None:
+                yield (REFINE_SHARE + 0.02,
+                       f"rasterising {len(leaves)} leaves at {size[0]}x{size[1]}")
+                texels = rasterize(leaves, *size)
         yield REFINE_SHARE + 0.05, f"margin {s.margin} px"
         value, _ = fill_margin(texels.value, texels.covered, s.margin)
         result = self._result(texels, value, size, leaves, counters, extra)
@@ -202,7 +204,8 @@ class BakeJob(SlicedJob):
     def _refine(self, counters: dict, extra: dict):
         """Explicit size: one refinement with the edge test. Auto: refine without it,
         choose the size, then refine the island-edge leaves down to below a texel. Then
-        deeper where the tolerance needs it (`_deepen`)."""
+        deeper where the tolerance needs it (`_deepen`). (leaves, their Texels at the bake
+        size, or None when not rasterised yet)."""
         s = self.settings
         auto = s.resolution == "auto"
         scale = (1.0, 1.0) if auto else tuple(float(x) for x in _size(s.resolution))
@@ -225,13 +228,13 @@ class BakeJob(SlicedJob):
             extra["detail"] = detail_report(leaves, tolerance=s.tolerance)
             self._auto_n = auto_resolution(leaves, s.auto_cap, s.auto_floor, s.tolerance)
             leaves, kw = yield from self._refine_edges(leaves, counters, main, share, extra)
-        leaves = yield from self._deepen(leaves, kw, counters, share, extra)
+        leaves, texels = yield from self._deepen(leaves, kw, counters, share, extra)
         counters.update(leaves=len(leaves),
                         max_depth_reached=int(leaves.level.max()) if len(leaves) else 0)
         self._close_pool()
         extra["workers"] = {"jobs": resolve_jobs(s.jobs), "tiled": self.jobs > 1,
                             "scheduler": s.scheduler, "worker_peak_rss": self._worker_peak}
-        return leaves
+        return leaves, texels
 
     def _refine_edges(self, leaves: Leaves, counters: dict, start: float, end: float,
                       extra: dict):
@@ -259,14 +262,16 @@ class BakeJob(SlicedJob):
         below the texel, while the region budget lasts and while a level certifies at
         least DEEPEN_MIN_GAIN of the texels it worked on (the first is tried on one texel
         in DEEPEN_TRIAL where many are over). Each level is in the stats' ``deepened``. An
-        explicit max_depth is kept as the limit."""
+        explicit max_depth is kept as the limit. (leaves, the Texels of the last level's
+        rasterisation when the leaves have not changed since, else None)."""
         s = self.settings
         size = _size(s.resolution) if s.resolution != "auto" else (self._auto_n,) * 2
         level, deepest = kw["max_level"], _log2_ceil(max(size)) + DEEPEST_SUBTEXEL
         step = DEEPEN_SHARE / (max(deepest - level, 1) + 1)  # the levels, and a trial
-        rounds, before, scope = [], None, None
+        rounds, before, scope, texels = [], None, None, None
         while s.max_depth is None and level < deepest:
-            excess = rasterize(leaves, *size).error - s.tolerance
+            texels = rasterize(leaves, *size)
+            excess = texels.error - s.tolerance
             over = excess > 0.0
             if rounds and before - (over & scope).sum() < DEEPEN_MIN_GAIN * before:
                 break  # the jumps left are too steep for the depth (or not jumps)
@@ -285,19 +290,19 @@ class BakeJob(SlicedJob):
             if not deeper.any() or room <= 0:
                 break
             level, before = to, int((over & scope).sum())
-            over = int(over.sum())
+            count = int(over.sum())
             roots = (leaves.box_lo[deeper], leaves.box_hi[deeper], leaves.level[deeper])
             at, end = (start + step * k for k in (len(rounds), len(rounds) + 1))
             more, stats = yield from self._refinement(
                 dict(kw, max_level=level, max_regions=room), roots, at, end,
-                f"refining to depth {level} where the tolerance needs it ({over} texels)")
+                f"refining to depth {level} where the tolerance needs it ({count} texels)")
             self._count(stats, counters)
-            rounds.append({"level": level, "texels_over": over, "leaves": int(deeper.sum()),
+            rounds.append({"level": level, "texels_over": count, "leaves": int(deeper.sum()),
                            "evaluations": stats.area_samples, "trial": bool(trial)})
-            leaves = Leaves.concat([leaves.take(~deeper), more])
+            leaves, texels = Leaves.concat([leaves.take(~deeper), more]), None
         extra["max_level"] = max(extra["max_level"], level)
         extra["deepened"] = rounds
-        return leaves
+        return leaves, texels
 
     def _refinement(self, kw: dict, roots, start: float, end: float, what: str):
         """(leaves, RefineStats) of one refinement: in tiles on the workers when there are

@@ -1,7 +1,7 @@
 """What bounding boxes across a jump and the depth following the tolerance buy, per
 material: the same bake three ways, in one process each.
 
-    python bench/bench_jumps.py                       # screen, wood, brick, bumpmap at 128²
+    python bench/bench_jumps.py      # screen, wood, brick, bumpmap, checker_magic at 128²
     python bench/bench_jumps.py --only wood:256
 
 * plain: no split at jumps (`split_jumps` False) and the depth limit fixed at 1/8 texel
@@ -29,7 +29,7 @@ from record import machine, material_args, write  # noqa: E402
 from affine_bake import api  # noqa: E402
 from affine_bake.bake import bake_texture  # noqa: E402
 
-DEFAULT = ("screen:128", "wood:128", "brick:128", "bumpmap:128")
+DEFAULT = ("screen:128", "wood:128", "brick:128", "bumpmap:128", "checker_magic:128")
 TOLERANCE = 1.0 / 256.0
 KINDS = {0: "none", 1: "at the limit", 3: "at the limit and by mean"}
 
@@ -44,7 +44,7 @@ def bake(name: str, resolution: int, way: str) -> dict:
     r = bake_texture(sampler, resolution=resolution, tolerance=TOLERANCE, method="aa",
                      margin=0, jobs=1, max_depth=fixed)
     seconds = time.perf_counter() - start
-    verdict = sampler._splits()
+    verdict = sampler.split_kinds()
     return {"way": way, "seconds": seconds, "area_samples": r.stats["area_samples"],
             "certified_max": r.stats["certified_max_error"],
             "over_tolerance": r.stats["pixels_over_tolerance"],

@@ -100,6 +100,8 @@ class _Tree:
         for sock, x in ((n.inputs[0], fac), (n.inputs[6], a), (n.inputs[7], b)):
             if isinstance(x, bpy.types.NodeSocket):
                 self.link(x, sock)
+            elif isinstance(x, float):
+                sock.default_value = x
             else:
                 sock.default_value = (*x, 1.0) if len(x) == 3 else x
         return n.outputs[2]
@@ -238,6 +240,20 @@ def noise4d(name: str = "noise4d", detail: float | None = None) -> bpy.types.Mat
                                             (0.7, (0.95, 0.9, 0.6))]))
 
 
+def checker_magic(name: str = "checker_magic", detail: float | None = None
+                  ) -> bpy.types.Material:
+    """A new user's blend: a UV Checker at scale 8 (its edges on texel boundaries at every
+    power-of-two size up to 8 × 2^k) mixed half and half with a Magic texture (depth 2,
+    distortion 1, scale 2) on UVs. Not one of the ten: an edge case for bench_jumps."""
+    t = _Tree(name)
+    ch = t.node("ShaderNodeTexChecker", {"Vector": t.coords("UV"), "Scale": 8.0,
+                                         "Color1": (0.9, 0.9, 0.9, 1.0),
+                                         "Color2": (0.1, 0.1, 0.1, 1.0)})
+    mg = t.node("ShaderNodeTexMagic", {"Vector": t.coords("UV"), "Scale": 2.0,
+                                       "Distortion": 1.0}, turbulence_depth=2)
+    return t.emit(t.mix(0.5, ch.outputs["Color"], mg.outputs["Color"]))
+
+
 def chain(n: int, name: str = "chain") -> bpy.types.Material:
     """Graph length: x = 3u + v, then ``n`` non-affine Math nodes alternating sin(2x + 1)
     (one MULTIPLY_ADD feeding one SINE counts as the SINE) and x * x, into grey."""
@@ -263,6 +279,7 @@ MATERIALS: dict[str, Callable[..., bpy.types.Material]] = {
     "voronoi": voronoi, "wave": wave, "brick": brick, "magic": magic, "noise4d": noise4d,
 }
 TABLE1 = ("screen", "wood", "marble", "bumpmap", "eroded")
+EDGE_CASES: dict[str, Callable[..., bpy.types.Material]] = {"checker_magic": checker_magic}
 
 
 # --------------------------------------------------------------------------- scenes
@@ -294,7 +311,7 @@ def add_sphere(material: bpy.types.Material, name: str = SPHERE,
 def build_scene(name: str, detail: float | None = None, sphere: bool = True):
     """An empty file with the material on a Plane (and a Sphere): returns (plane, material)."""
     reset()
-    mat = MATERIALS[name](name, detail)
+    mat = {**MATERIALS, **EDGE_CASES}[name](name, detail)
     plane = add_plane(mat)
     if sphere:
         add_sphere(mat)

@@ -1,9 +1,11 @@
 """Bounds of a box across one jump: each side of the jump on its own.
 
 A jump is a floor() whose input x spans exactly one integer k over the box (floor is k - 1
-on x < k, k on x >= k), or a comparison a < b (a <= b, and so > and >=) that the box leaves
-undecided. Its hull loses what each side knows: fract(x) over the box is [0, 1), and a
-Color Ramp after it its whole range, although the values are two narrow bands.
+on x < k, k on x >= k), wider than a rounding tie (an exact integer such as floor(x) / 2
+that rounding widens across k is no edge, and splitting there would spend the split on
+it), or a comparison a < b (a <= b, and so > and >=) that the box leaves undecided. Its
+hull loses what each side knows: fract(x) over the box is [0, 1), and a Color Ramp after
+it its whole range, although the values are two narrow bands.
 `JumpSplitter` evaluates such boxes twice in one batch, each box's rows doubled: at the
 first jump where both copies of a box jump alike, the first copy takes the side y < 0
 (floor = k - 1 with y = x - k; the comparison true with y = a - b), the second the other.
@@ -30,6 +32,7 @@ from ..aa_core.composite import Truth, to_truth
 from .mean_bounds import _affine_parts, linear_of_form
 
 COMPARISONS = ("lt", "le")  # gt and ge call them with the arguments swapped
+ROUNDING_TIE = 2.0**-20  # a floor input this narrow (16 float32 ulps of k) is a rounding tie
 SHARE_SLACK = 1e-9  # >= the area share the rounding of the box coordinates can move
 MOMENT_SLACK = 1e-8  # >= the error of `moments` (its cancellation, or its B = 0 limit)
 
@@ -55,7 +58,8 @@ class _Hooks:
                   for b in self._ar.bounds(x))
         with np.errstate(invalid="ignore"):
             k = np.floor(hi)
-            jump = (np.floor(lo) == k - 1.0) & np.isfinite(lo) & np.isfinite(hi)
+            jump = ((np.floor(lo) == k - 1.0) & np.isfinite(lo) & np.isfinite(hi)
+                    & (hi - lo > ROUNDING_TIE * (1.0 + np.abs(k))))
         return self._on_floor(x, out, k, jump)
 
     def _compare(self, name: str, a: Any, b: Any) -> Truth:

@@ -28,7 +28,8 @@ from .tape import Simplifier, Tape, join_by_region, region_runs
 from .values import cycles_finite, cycles_finite_bounds
 
 METHODS = RANGE_METHODS
-JUMP_PROBES = 32     # per axis: the jump probe's grid of boxes
+JUMP_PROBES = 1024   # the jump probe's boxes (centred on an R2 sequence)
+PLASTIC = 1.32471795724474602596  # x^3 = x + 1: the R2 sequence's generalised golden ratio
 JUMP_GAIN = 0.7      # the split pays when jump boxes get at most this share of their width
 JUMP_FLAT = 0.05     # and its mean pays when their mean gets at most this share of it
 JUMP_PROBE_MIN = 1 / 128  # texels are doubled up to this while too few probe boxes cross
@@ -76,6 +77,14 @@ def missing_image_warnings(program: Program) -> list[str]:
                        "image (magenta: 1, 0, 1, alpha 1)")
     return out
 
+
+
+def probe_points(n: int) -> np.ndarray:
+    """(n, 2) points of the unit square from the R2 low-discrepancy sequence: even cover
+    and no alignment with dyadic grids, so UV-aligned edges at power-of-two scales (a
+    checker, a lattice) cross probe boxes as often as any others do."""
+    k = np.arange(1, n + 1)[:, None]
+    return np.mod(0.5 + k * np.array([1.0 / PLASTIC, 1.0 / PLASTIC**2]), 1.0)
 
 class Sampler:
     """A bake target over a mesh domain; every unsupported node or setting raises here,
@@ -133,7 +142,7 @@ class Sampler:
         process (graph, mesh arrays and image pixels pickle; the compiled program is
         rebuilt there)."""
         return (self.worker_class(), self.graph, self.data, self.target, self.name,
-                self.domain.bump_texel, self.simplify, self._splits())
+                self.domain.bump_texel, self.simplify, self.split_kinds())
 
     @staticmethod
     def from_worker_parts(parts: tuple) -> Sampler:
@@ -319,7 +328,7 @@ class Sampler:
         mlo[rows[has]], mhi[rows[has]] = np.fmax(jlo, llo), np.fmin(jhi, lhi)
         return mlo, mhi
 
-    def _splits(self) -> int:
+    def split_kinds(self) -> int:
         """The kinds of box (JUMP_AT_LIMIT | JUMP_BY_MEAN) split at jumps: split_jumps, or
         (None) the jump probe's verdict at this texel size."""
         if self.split_jumps is not None:
@@ -332,7 +341,7 @@ class Sampler:
     def _jump_split_pays(self) -> int:
         """The kinds of box for which splitting at jumps tightens this target's bounds
         enough to pay for the two extra evaluations of each box across a jump, judged on a
-        grid of JUMP_PROBES² boxes over the UV islands (the median over the boxes across a
+        set of JUMP_PROBES boxes over the UV islands (the median over the boxes across a
         jump): JUMP_AT_LIMIT when, at half a texel, the split's bound is at most JUMP_GAIN
         of the plain one; JUMP_BY_MEAN when, at a texel, the split's mean bound is at most
         JUMP_FLAT of the plain bound (flat or linear sides: the area shares and moments
@@ -367,8 +376,7 @@ class Sampler:
         ``only_jumps``: whether any box jumps, from the first run alone."""
         box = np.asarray(self.domain.island_bboxes(), dtype=np.float64).reshape(-1, 4)
         lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
-        t = (np.arange(JUMP_PROBES) + 0.5) / JUMP_PROBES
-        centres = lo + np.stack(np.meshgrid(t, t), axis=-1).reshape(-1, 2) * (hi - lo)
+        centres = lo + probe_points(JUMP_PROBES) * (hi - lo)
         blo, bhi = centres - 0.5 * size, centres + 0.5 * size
         counted = dict(self.simplifier.counters)  # the probe is not the bake's work
         jumped = np.zeros(len(blo), dtype=bool)
@@ -459,8 +467,8 @@ class Sampler:
                 u, v = ar.inputs(clo[rows], chi[rows])
                 ctx = self.domain.context(ar, tri[rows], u, v)
                 vals = tape.vals[reg] if plan is not None else None
-                splits = (self.split_jumps is True if split_rows is None
-                          else (split_rows[reg] & self._splits()).any())
+                kinds = None if split_rows is None else (split_rows[reg] & self.split_kinds()) != 0
+                splits = self.split_jumps is True if kinds is None else kinds.any()
                 recorder = JumpRecorder(ar, m) if splits or jumped_out is not None else None
                 try:
                     target, trace = simp.run(ar, ctx, plan, vals, inputs=(u, v),
@@ -471,8 +479,7 @@ class Sampler:
                 forms = list(target) if self.channels == 3 else [target]
                 box = [tuple(np.broadcast_to(b, (m,)) for b in ar.bounds(f)) for f in forms]
                 jumped = None if recorder is None else (
-                    recorder.jumped if split_rows is None
-                    else recorder.jumped & ((split_rows[reg] & self._splits()) != 0))
+                    recorder.jumped if kinds is None else recorder.jumped & kinds)
                 jump_means = None
                 if jumped_out is not None:
                     jumped_out[reg[recorder.jumped]] = True

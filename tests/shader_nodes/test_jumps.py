@@ -96,7 +96,7 @@ def test_the_probe_splits_where_it_tightens_the_bounds(after, kinds):
     s = _sampler(after)
     s.split_jumps = None
     s.set_texel_size((1 / 128, 1 / 128))
-    assert s._splits() == kinds
+    assert s.split_kinds() == kinds
     assert s.worker_parts()[-1] == kinds  # workers split alike
 
 
