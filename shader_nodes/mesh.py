@@ -20,6 +20,10 @@ from .program import Context
 # Cycles interpolates attributes in float32 from float32 barycentrics: widen every
 # interpolated attribute by this much relative to its largest corner magnitude.
 INTERP_REL = 2e-6
+# ... except a channel whose three corners hold one value that is Cycles' own float32 value
+# at each vertex (`exact_channels`): its float32 interpolation, with weights that sum to 1
+# within rounding, stays within 2 ulps of that value; this is twice that.
+CONSTANT_REL = 2.0**-22
 INSIDE_EPS = 1e-9
 
 
@@ -93,6 +97,35 @@ def packed_normals(n: np.ndarray) -> np.ndarray:
     return np.stack([nx * inv_len, ny * inv_len, nz * inv_len], axis=-1).astype(np.float64)
 
 
+def generated_coordinates(orco: np.ndarray, location: np.ndarray, size: np.ndarray
+                          ) -> np.ndarray:
+    """Generated coordinates of positions ``orco`` as Cycles computes them per vertex, in
+    float32 (blender/util.h mesh_texture_space, then co * size - loc): the texture space
+    maps to [0, 1], a flat axis (size 0) to 0.5."""
+    f32 = np.float32
+    size32 = np.asarray(size, dtype=f32)
+    with np.errstate(divide="ignore"):
+        scale = np.where(size32 != 0.0, f32(0.5) / size32, f32(0.0)).astype(f32)
+    loc = (np.asarray(location, dtype=f32) * scale - f32(0.5)).astype(f32)
+    return (np.asarray(orco, dtype=f32) * scale - loc).astype(np.float64)
+
+
+def exact_channels(name: str, matrix_world: np.ndarray) -> np.ndarray:
+    """(k,) True for the channels of corner attribute ``name`` whose corner values are the
+    float32 values Cycles holds at the vertices: generated (`generated_coordinates`), UVs
+    (Blender's float32), and a channel i of P and object coordinates where the object
+    matrix neither moves nor mixes it (row and column i the unit vector: P_i = co_i, and
+    the inverse transform gives it back unchanged)."""
+    if name == "generated" or name.startswith("uv:"):
+        return np.ones(3, dtype=bool)
+    if name in ("P", "object"):
+        m = np.asarray(matrix_world, dtype=np.float64)[:3]
+        unit = np.eye(3, 4)
+        return np.array([np.array_equal(m[i], unit[i]) and np.array_equal(m[:, i], unit[:, i])
+                         for i in range(3)])
+    return np.zeros(0, dtype=bool)
+
+
 def corner_attributes(data: MeshData) -> dict[str, np.ndarray]:
     """Per triangle corner attributes (T, 3, k), as Cycles sees them (world space where
     Cycles is), plus "Ng" per triangle repeated on its corners."""
@@ -101,9 +134,8 @@ def corner_attributes(data: MeshData) -> dict[str, np.ndarray]:
     m3, t = m[:3, :3], m[:3, 3]
     obj = data.co[data.loop_vert[loops]]
     world = obj @ m3.T + t
-    size = np.where(data.texspace_size == 0.0, 1.0, data.texspace_size)
     orco = obj if data.orco is None else data.orco[data.loop_vert[loops]]
-    generated = (orco - data.texspace_location + size) / (2.0 * size)
+    generated = generated_coordinates(orco, data.texspace_location, data.texspace_size)
     ng = _normalized(np.cross(world[:, 1] - world[:, 0], world[:, 2] - world[:, 0]))
     if np.linalg.det(m3) < 0:
         ng = -ng
@@ -144,6 +176,7 @@ class _Linear:
     cu: np.ndarray
     cv: np.ndarray
     radius: np.ndarray
+    constant: np.ndarray  # (T, k) the channel holds c0 +- radius (no rounding of its terms)
 
 
 class MeshDomain:
@@ -160,7 +193,9 @@ class MeshDomain:
         self.uv = uv[keep]
         self._bary = _barycentric_maps(p0[keep], e1[keep], e2[keep], det[keep])
         corners = corner_attributes(data)
-        self.attributes = {name: self._linearize(vals[keep]) for name, vals in corners.items()}
+        self.attributes = {name: self._linearize(vals[keep],
+                                                 exact_channels(name, data.matrix_world))
+                           for name, vals in corners.items()}
         self._widen_object_coordinates(corners["P"][keep])
         self.smooth = data.smooth[keep]
         self.lo = self.uv.min(axis=1)
@@ -176,13 +211,21 @@ class MeshDomain:
         """Cycles computes object coordinates from float32 world positions `world` (T, 3, 3)
         (inverse object matrix times P): the rounding mixes the channels, so a channel
         that is 0 at every corner (a flat mesh's z) still moves, by up to
-        INTERP_REL |P| |M^-1|."""
+        INTERP_REL (sum_j |M^-1_ij| |P_j| + |(M^-1 t)_i|) in channel i, t the translation
+        (0 for a channel that no other one mixes into and that is 0 at every corner: z of
+        a flat mesh at the origin, which a Checker's nudge off cell edges must see as 0)."""
         obj = self.attributes["object"]
-        minv = np.linalg.inv(self.data.matrix_world[:3, :3])
-        mixed = INTERP_REL * np.abs(world).max(axis=(1, 2)) * np.abs(minv).sum(axis=1).max()
-        obj.radius = np.maximum(obj.radius, mixed[:, None])
+        m = self.data.matrix_world
+        minv = np.linalg.inv(m[:3, :3])
+        shift = np.abs(minv @ m[:3, 3])
+        mixed = INTERP_REL * (np.abs(world).max(axis=1) @ np.abs(minv).T + shift)  # (T, 3)
+        exact = exact_channels("object", m)
+        obj.radius = np.where(exact, obj.radius, np.maximum(obj.radius, mixed))
 
-    def _linearize(self, corners: np.ndarray) -> _Linear:
+    def _linearize(self, corners: np.ndarray, exact: np.ndarray) -> _Linear:
+        """The affine map of per-corner values (T, 3, k), with the rounding radius of
+        Cycles' float32 interpolation: INTERP_REL, or CONSTANT_REL where a channel that is
+        ``exact`` (k,) holds one value at the three corners."""
         (a0, au, av), (b0, bu, bv) = self._bary
         d1 = corners[:, 1] - corners[:, 0]
         d2 = corners[:, 2] - corners[:, 0]
@@ -190,7 +233,12 @@ class MeshDomain:
         cu = au[:, None] * d1 + bu[:, None] * d2
         cv = av[:, None] * d1 + bv[:, None] * d2
         radius = INTERP_REL * np.abs(corners).max(axis=1)
-        return _Linear(c0, cu, cv, radius)
+        constant = np.zeros(radius.shape, dtype=bool)
+        if exact.any():
+            same = (corners[:, 1] == corners[:, 0]) & (corners[:, 2] == corners[:, 0])
+            constant = same & exact[None, : corners.shape[2]]
+            radius = np.where(constant, CONSTANT_REL * np.abs(corners[:, 0]), radius)
+        return _Linear(c0, cu, cv, radius, constant)
 
     def barycentric(self, tri: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """(N, 3) barycentric weights of (u, v) in domain triangles `tri`."""
@@ -530,10 +578,17 @@ def _shoelace(poly: np.ndarray, count: np.ndarray):
 
 
 def _attribute_provider(ar: Any, lin: _Linear, tri: np.ndarray, u: Any, v: Any):
-    def build() -> tuple:
-        return tuple(ar.linear(lin.c0[tri, k], [(lin.cu[tri, k], u), (lin.cv[tri, k], v)],
-                               lin.radius[tri, k]) for k in range(lin.c0.shape[1]))
-    return build
+    def channel(k: int) -> Any:
+        c0, r = lin.c0[tri, k], lin.radius[tri, k]
+        x = ar.linear(c0, [(lin.cu[tri, k], u), (lin.cv[tri, k], v)], r)
+        constant = lin.constant[tri, k]
+        if not constant.any():
+            return x
+        # a constant channel is c0 +- r exactly: its zero terms are not rounded in Cycles
+        inf = np.inf
+        return ar.intersect(x, np.where(constant, c0 - r, -inf), np.where(constant, c0 + r, inf))
+
+    return lambda: tuple(channel(k) for k in range(lin.c0.shape[1]))
 
 
 def _solve_in_plane(pu: np.ndarray, pv: np.ndarray, d: np.ndarray):
