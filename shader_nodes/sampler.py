@@ -78,13 +78,13 @@ def missing_image_warnings(program: Program) -> list[str]:
     return out
 
 
-
 def probe_points(n: int) -> np.ndarray:
     """(n, 2) points of the unit square from the R2 low-discrepancy sequence: even cover
     and no alignment with dyadic grids, so UV-aligned edges at power-of-two scales (a
     checker, a lattice) cross probe boxes as often as any others do."""
     k = np.arange(1, n + 1)[:, None]
     return np.mod(0.5 + k * np.array([1.0 / PLASTIC, 1.0 / PLASTIC**2]), 1.0)
+
 
 class Sampler:
     """A bake target over a mesh domain; every unsupported node or setting raises here,
