@@ -146,8 +146,9 @@ class Composite(VectorOps):
 
     def trunc(self, x):
         """Cycles: x >= 0 ? floor(x) : ceil(x), as floor(max(x, 0)) + ceil(min(x, 0)):
-        without a branch, a box across 0 inside (-1, 1) bounds as exactly 0 (trunc is
-        continuous there, and fmod(x, b) through it stays x) and is no jump."""
+        without a branch, a box across 0 inside (-1, 1) bounds as 0 (to the outward
+        rounding of 0 + 0; trunc is continuous there, and fmod(x, b) through it stays x)
+        and is no jump."""
         inf = np.inf
         return (self.floor(self.intersect(self.max(x, 0.0), 0.0, inf))
                 + self.ceil(self.intersect(self.min(x, 0.0), -inf, 0.0)))
