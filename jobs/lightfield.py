@@ -33,7 +33,8 @@ from .request import Request, scene_fields
 
 AUTO_CAP, AUTO_FLOOR = 256, 16   # auto resolution: texture size per view in [16, 256]
 MAX_CAMS = 64                    # per grid axis
-LIGHTING_NOTE = "direct light only: no shadows, no indirect light"
+LIGHTING_NOTE = ("direct light with the object's shadows on itself (hard, every light a point "
+                 "or a direction); no indirect light, no other object's shadows")
 
 __all__ = ["BakeInputError", "JobOutcome", "LightFieldJob", "LightFieldRequest", "parse_grid"]
 

@@ -29,6 +29,7 @@ from ..shader_nodes.mesh import pixel_centres
 from ..shader_nodes.program import Context
 from . import shading
 from .camera_plane import CameraGrid
+from .shadows import Shadows
 
 INPUT_SYMBOLS = 4  # u, v, s, t own symbols 0..3
 
@@ -123,6 +124,7 @@ class LightFieldSampler:
         self.graph, self.grid, self.lighting, self.data = graph, grid, lighting, data
         self.program = shading.light_field_program(graph, warn=warn)
         self.domain = mesh.MeshDomain(data)
+        self.shadows = Shadows(data, lighting.lights)
         self.c0, self.ks, self.kt = grid.affine_position()
         self.area_samples = 0
         self.point_samples = 0
@@ -160,8 +162,14 @@ class LightFieldSampler:
 
         ctx.providers["lf:camera"] = camera
         ctx.providers["I"] = view
-        ctx.providers["lf:lights"] = lambda: shading.incident(ar, self.lighting,
-                                                              ctx.attr("P"), ctx.n)
+        mesh_tri = self.domain.tri[tri]
+
+        def lights() -> list:
+            P = ctx.attr("P")
+            return shading.incident(ar, self.lighting, P, ctx.n,
+                                    lambda k: self.shadows.factor(ar, k, P, mesh_tri))
+
+        ctx.providers["lf:lights"] = lights
         return ctx
 
     def _run(self, ar: Any, tri: np.ndarray, lo4: np.ndarray, hi4: np.ndarray) -> list:

@@ -1,7 +1,8 @@
 """Shading under fixed scene light, written once against the arithmetic interface `ar`, so
 the same code gives Cycles-matching point values and certified bounds over (u, v, s, t).
 
-Direct light only (as a Cycles bake with only the Direct pass), no shadows; Lambert,
+Direct light only (as a Cycles bake with only the Direct pass), with the object's shadows
+on itself (`shadows`); Lambert,
 GGX/Beckmann, Multiscatter GGX and Principled BSDFs whose closure `emission` carries the
 outgoing radiance. What is modelled and what is approximated: docs/lightfield.md,
 "Shading model".
@@ -71,28 +72,35 @@ def _const3(ar: Any, v, n: int) -> tuple:
     return tuple(ar.const(float(x), n) for x in v)
 
 
-def incident(ar: Any, lighting: Lighting, P: tuple, n: int) -> list[tuple]:
+def incident(ar: Any, lighting: Lighting, P: tuple, n: int, shadow=None) -> list[tuple]:
     """Per light: (L, E) with L the unit direction to the light (3 forms) and E its
-    irradiance scale per channel (3 forms or floats) before the BSDF's cosine."""
+    irradiance scale per channel (3 forms or floats) before the BSDF's cosine, times the
+    light's visibility `shadow(index)` (a form, or None where every row is lit)."""
     out = []
-    for light in lighting.lights:
-        strength = light.strength
-        if light.kind == "SUN":
-            out.append((_const3(ar, light.direction, n), tuple(float(x) for x in strength)))
-            continue
-        d = tuple(float(light.position[k]) - P[k] for k in range(3))
-        dist2 = ar.dot(d, d)
-        inv = ar.inversesqrt(dist2)
-        L = tuple(c * inv for c in d)
-        if light.kind in ("POINT", "SPOT"):
-            falloff = (1.0 / (4.0 * math.pi)) / dist2
-            if light.kind == "SPOT":
-                falloff = falloff * _spot_attenuation(ar, light, L)
-        else:  # AREA as a point: Lambertian emitter of power P, radiant intensity P cos/π
-            cos_l = -ar.dot(L, _const3(ar, light.axis, n))
-            falloff = ar.max(cos_l, 0.0) * INV_PI / dist2
-        out.append((L, tuple(falloff * float(x) for x in strength)))
+    for index, light in enumerate(lighting.lights):
+        L, E = _unshadowed(ar, light, P, n)
+        vis = None if shadow is None else shadow(index)
+        out.append((L, E if vis is None else tuple(vis * e for e in E)))
     return out
+
+
+def _unshadowed(ar: Any, light: Light, P: tuple, n: int) -> tuple:
+    """One light's (L, E) at P, every point lit."""
+    strength = light.strength
+    if light.kind == "SUN":
+        return _const3(ar, light.direction, n), tuple(float(x) for x in strength)
+    d = tuple(float(light.position[k]) - P[k] for k in range(3))
+    dist2 = ar.dot(d, d)
+    inv = ar.inversesqrt(dist2)
+    L = tuple(c * inv for c in d)
+    if light.kind in ("POINT", "SPOT"):
+        falloff = (1.0 / (4.0 * math.pi)) / dist2
+        if light.kind == "SPOT":
+            falloff = falloff * _spot_attenuation(ar, light, L)
+    else:  # AREA as a point: Lambertian emitter of power P, radiant intensity P cos/π
+        cos_l = -ar.dot(L, _const3(ar, light.axis, n))
+        falloff = ar.max(cos_l, 0.0) * INV_PI / dist2
+    return L, tuple(falloff * float(x) for x in strength)
 
 
 def _spot_attenuation(ar: Any, light: Light, L: tuple) -> Any:

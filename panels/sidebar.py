@@ -79,8 +79,8 @@ def draw_light_field_section(layout, context) -> None:
     col.prop(settings, "lf_output_dir")
     col.prop(settings, "lf_overwrite")
     note = body.column(align=True)
-    note.label(text="Lighting is direct only:", icon="INFO")
-    note.label(text="no shadows, no indirect light")
+    note.label(text="Direct light, the object's own shadows;", icon="INFO")
+    note.label(text="no indirect light, no other objects")
     if settings.lf_running:
         body.progress(factor=settings.lf_progress,
                       text=settings.lf_status or "Baking light field… (Esc cancels)")

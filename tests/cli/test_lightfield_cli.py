@@ -54,7 +54,8 @@ def test_cli_happy_path_files(blend, tmp_path, capsys):
     out = tmp_path / "lf"
     assert cli.main(_args(blend, out)) == cli.EXIT_OK
     printed = capsys.readouterr().out
-    assert "Light field 3x3 views, 16x16 (aa)" in printed and "direct light only" in printed
+    assert "Light field 3x3 views, 16x16 (aa)" in printed
+    assert "direct light with the object's shadows" in printed
     # multi-part EXR, one part per view, readable with OpenEXR
     with OpenEXR.File(str(out / "lightfield.exr"), separate_channels=True) as f:
         names = [p.name() for p in f.parts]
@@ -383,4 +384,4 @@ def test_panel_section_names_real_settings(registered):
     sidebar.draw_light_field_section(Layout(), Ctx())
     for key in ("lf_grid_x", "lf_grid_y", "lf_baseline", "lf_focus", "lf_camera"):
         assert key in names
-    assert any("direct only" in n for n in names)
+    assert any("own shadows" in n for n in names)

@@ -212,6 +212,51 @@ def light_field_scene(make_material, grid_n=3, baseline=0.3):
     return sc, obj, mat, grid
 
 
+def add_box_on_floor(name: str = "BoxOnFloor") -> bpy.types.Object:
+    """A non-convex, flat-shaded mesh: a 2 × 2 floor at z = 0 and an open box (no bottom)
+    0.6 wide and 0.5 high standing on it, each quad in its own cell of a 3 × 2 UV atlas
+    (cells inset by 0.05, no cell edge on a texel centre of a power-of-two texture), so
+    that every point has one UV and the box shades the floor."""
+    w, h = 0.3, 0.5
+    verts = [(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0),
+             (-w, -w, 0), (w, -w, 0), (w, w, 0), (-w, w, 0),
+             (-w, -w, h), (w, -w, h), (w, w, h), (-w, w, h)]
+    quads = [(0, 1, 2, 3), (8, 9, 10, 11), (4, 5, 9, 8), (5, 6, 10, 9), (6, 7, 11, 10),
+             (7, 4, 8, 11)]
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], quads)
+    layer = mesh.uv_layers.new(name="UVMap")
+    inset = 0.05
+    corners = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    for face, poly in enumerate(mesh.polygons):
+        cx, cy = face % 3, face // 3
+        for k, loop in enumerate(poly.loop_indices):
+            u, v = corners[k]
+            layer.data[loop].uv = ((cx + inset + u * (1 - 2 * inset)) / 3.0,
+                                   (cy + inset + v * (1 - 2 * inset)) / 2.0)
+    mesh.update()
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    obj.select_set(True)
+    return obj
+
+
+def shadow_scene(make_material, grid_n=3, baseline=0.3):
+    """`light_field_scene` with the box on the floor (`add_box_on_floor`) in place of the
+    plane: under the rig's oblique Sun the box casts a shadow on the floor and on itself."""
+    oracle.reset_scene()
+    sc = bpy.context.scene
+    obj = add_box_on_floor()
+    mat, nt, out = new_node_material("LFShadow")
+    nt.links.new(make_material(nt).outputs[0], out.inputs["Surface"])
+    obj.data.materials.append(mat)
+    oracle.add_light_field_rig()
+    grid = camera_plane.grid_from_scene(sc, target=obj, num_x=grid_n, num_y=grid_n,
+                                        baseline=baseline)
+    return sc, obj, mat, grid
+
+
 def glossy(nt):
     n = nt.nodes.new("ShaderNodeBsdfAnisotropic")
     n.distribution = "GGX"
