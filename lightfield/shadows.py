@@ -97,22 +97,28 @@ class Shadows:
             ln = np.linalg.norm(mn, axis=1)
             normals[:, e] = mn / np.where(ln > 0, ln, 1.0)[:, None]
             offsets[:, e] = np.einsum("ij,ij->i", normals[:, e], a)
-        indptr, indices, neighbour = self._may_block(sign)
+        indptr, indices, neighbour = self._may_block(sign, normals, offsets)
         return LightShadow(sign, normals, offsets, indptr, indices, neighbour)
 
-    def _may_block(self, sign: np.ndarray) -> tuple:
-        """CSR of the occluders that may block some point of each triangle: not itself,
-        not degenerate, and not wholly on the far side of its plane from the light (a
-        segment from a point of T to the light stays on the light's side of T's plane)."""
+    def _may_block(self, sign: np.ndarray, edge_normal: np.ndarray,
+                   edge_offset: np.ndarray) -> tuple:
+        """CSR of the occluders that may block some point of each triangle T: not itself,
+        not degenerate, not wholly on the far side of T's plane from the light (a segment
+        from T to the light stays on the light's side of that plane), and not wholly
+        outside one of the planes through T's edges and the light (the segments from T to
+        the light stay inside them)."""
         t = len(self.world)
-        chunk = max(1, PAIR_CHUNK // max(t, 1))
+        chunk = max(1, PAIR_CHUNK // max(8 * t, 1))
         rows, cols, near = [], [], []
         for a in range(0, t, chunk):
             sl = slice(a, min(a + chunk, t))
             g = np.einsum("ij,tkj->itk", self.normal[sl], self.world) - self.offset[sl, None, None]
             s = sign[sl, None, None]
             behind = np.all(s * g <= self.margin, axis=2) & (s[..., 0] != 0)
-            may = ~behind & self.live[None, :]
+            e = (np.einsum("iej,tkj->ietk", edge_normal[sl], self.world)
+                 - edge_offset[sl, :, None, None])
+            outside = np.any(np.all(e < -self.margin, axis=3), axis=1)
+            may = ~behind & ~outside & self.live[None, :]
             idx = np.arange(sl.start, sl.stop)
             may[idx - a, idx] = False
             r, c = np.nonzero(may)
