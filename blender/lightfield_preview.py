@@ -1,10 +1,12 @@
 """EEVEE preview of a light field on its mesh: as the camera moves across the camera plane,
-the mesh shows the baked view nearest to it, or a bilinear blend of the four nearest.
+the mesh shows the baked view nearest to it, or a bilinear blend of the four nearest; or
+it shows one view the user picks (s, t), whatever the camera does.
 
 A copy of the material reads a packed atlas of the views through four Image Texture nodes
 blended by three Mix nodes; the tile and factors follow the scene camera by drivers
-("CAMERA") or the viewport by shader nodes ("VIEW"). The node setup: docs/lightfield.md,
-"EEVEE preview: node setup".
+("CAMERA"), the viewport by shader nodes ("VIEW"), or are set to the scene's picked view
+(`lf_preview_s`, `lf_preview_t`; "PICK", `pick_view` on every change). The node setup:
+docs/lightfield.md, "EEVEE preview: node setup".
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from ..lightfield.camera_plane import CameraGrid
 
 LF_PREVIEW_SUFFIX = " light field (Affine Bake preview)"  # ends with preview.PREVIEW_SUFFIX
 ATLAS_PREFIX = "LF atlas "
-FOLLOW = ("CAMERA", "VIEW")
+FOLLOW = ("CAMERA", "VIEW", "PICK")
 BLEND = ("BLEND", "NEAREST")
 CORNERS = ((0, 0), (1, 0), (0, 1), (1, 1))
 
@@ -76,7 +78,8 @@ def make_light_field_preview(original, values: np.ndarray, grid: CameraGrid, sce
                              coverage: np.ndarray | None = None, follow: str = "CAMERA",
                              blend: str = "BLEND", uv_map: str | None = None):
     """A copy of `original` whose surface shows the light field `values` (views, R, R, 3)
-    of `grid`, following the scene camera (drivers) or the view (nodes)."""
+    of `grid`, following the scene camera (drivers), the view (nodes) or showing the
+    scene's picked view."""
     import bpy
 
     if follow not in FOLLOW or blend not in BLEND:
@@ -149,11 +152,17 @@ def make_light_field_preview(original, values: np.ndarray, grid: CameraGrid, sce
                "ft": (mix_factor(mix_t), "default_value")}
     if follow == "CAMERA":
         _add_drivers(scene, targets, driver_expressions(grid, blend))
-    else:
+    elif follow == "VIEW":
         _add_view_nodes(nt, grid, blend, targets)
+    else:  # PICK: no blend; the tile is set by pick_view
+        for socket, prop in [*targets["fs"], targets["ft"]]:
+            setattr(socket, prop, 0.0)
     _arrange(nt)
     mat["affine_bake_lf_preview"] = json.dumps({"follow": follow, "blend": blend,
-                                                "atlas": img.name})
+                                                "atlas": img.name, "num_x": grid.num_x,
+                                                "num_y": grid.num_y})
+    if follow == "PICK":
+        pick_view(scene)
     return mat
 
 
@@ -178,6 +187,22 @@ def _add_drivers(scene, targets: dict, expressions: dict) -> None:
                 var.targets[0].id = scene
                 var.targets[0].data_path = f"camera.matrix_world[3][{axis}]"
             driver.expression = expr
+
+
+def pick_view(scene) -> None:
+    """Point every "PICK" preview at the scene's picked view (`lf_preview_s`, `lf_preview_t`,
+    clamped to its grid): the S and T settings' update callback."""
+    import bpy
+
+    settings = scene.affine_bake
+    for mat in bpy.data.materials:
+        info = json.loads(mat.get("affine_bake_lf_preview", "{}"))
+        if info.get("follow") != "PICK" or mat.node_tree is None:
+            continue
+        tile = mat.node_tree.nodes.get("LF Tile")
+        if tile is not None:
+            tile.inputs["X"].default_value = float(min(settings.lf_preview_s, info["num_x"] - 1))
+            tile.inputs["Y"].default_value = float(min(settings.lf_preview_t, info["num_y"] - 1))
 
 
 def _math(nt, op: str, a, b=None, c=None):
@@ -304,8 +329,9 @@ def toggle(scene, obj) -> str:
     show(scene, obj, values, grid, coverage, settings.lf_preview_follow,
          settings.lf_preview_blend, stats.get("uv_map"))
     preview.set_material_preview_shading()
-    how = "scene camera" if settings.lf_preview_follow == "CAMERA" else "view"
-    return f'Previewing the light field on "{obj.name}" (follows the {how})'
+    how = {"CAMERA": "follows the scene camera", "VIEW": "follows the view",
+           "PICK": "shows the picked view"}[settings.lf_preview_follow]
+    return f'Previewing the light field on "{obj.name}" ({how})'
 
 
 def load_views(path: str, views: int) -> tuple[np.ndarray, np.ndarray]:

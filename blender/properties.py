@@ -31,9 +31,16 @@ TARGETS = [
 LF_METHODS = [(name, *METHOD_TEXT[name]) for name in RANGE_METHODS] + [
     ("mc", "Point samples", "Shader evaluated at every texel centre of every view, no bound"),
 ]
+def _pick_view(settings, context) -> None:
+    from .lightfield_preview import pick_view
+
+    pick_view(settings.id_data)
+
+
 LF_FOLLOW = [
     ("CAMERA", "Scene Camera", "Drivers read the scene camera's position (move or animate it)"),
     ("VIEW", "Any View", "Shader nodes use the viewing position: follows the viewport too"),
+    ("PICK", "Pick a View", "Shows the baked view (S, T) chosen below, wherever the camera is"),
 ]
 LF_BLEND = [
     ("BLEND", "Blend 4 Nearest", "Bilinear blend of the four nearest baked views"),
@@ -132,6 +139,10 @@ class AffineBakeSettings(bpy.types.PropertyGroup):
                                description="Replace light-field outputs already in the folder")
     lf_preview_follow: EnumProperty(name="Follow", items=LF_FOLLOW, default="CAMERA")
     lf_preview_blend: EnumProperty(name="Views", items=LF_BLEND, default="BLEND")
+    lf_preview_s: IntProperty(name="S", default=0, min=0, max=255, update=_pick_view,
+                              description="Column of the view the preview shows (Pick a View)")
+    lf_preview_t: IntProperty(name="T", default=0, min=0, max=255, update=_pick_view,
+                              description="Row of the view the preview shows (Pick a View)")
     lf_progress: FloatProperty(name="Progress", default=0.0, min=0.0, max=1.0, subtype="FACTOR")
     lf_running: BoolProperty(default=False)
     lf_status: StringProperty(default="")

@@ -88,7 +88,11 @@ def draw_light_field_section(layout, context) -> None:
         body.operator("affine_bake.bake_light_field", icon="RENDER_STILL")
     row = body.row(align=True)
     row.prop(settings, "lf_preview_follow", text="")
-    row.prop(settings, "lf_preview_blend", text="")
+    if settings.lf_preview_follow == "PICK":
+        row.prop(settings, "lf_preview_s")
+        row.prop(settings, "lf_preview_t")
+    else:
+        row.prop(settings, "lf_preview_blend", text="")
     body.operator("affine_bake.preview_light_field", icon="SHADING_TEXTURE")
     if settings.lf_status and not settings.lf_running:
         body.label(text=settings.lf_status)

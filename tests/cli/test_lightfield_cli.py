@@ -228,6 +228,17 @@ def test_operator_background_bake_and_preview(registered, tmp_path):
     assert _picked(mat) == {(2, 1): 1.0}
     assert bpy.ops.affine_bake.preview_light_field() == {"FINISHED"}
     assert obj.material_slots[0].material == original
+    # a picked view stays put as the camera moves, and follows the S, T settings
+    s.lf_preview_follow, s.lf_preview_s, s.lf_preview_t = "PICK", 1, 1
+    assert bpy.ops.affine_bake.preview_light_field() == {"FINISHED"}
+    mat = obj.material_slots[0].material
+    _move_camera(sc, grid, 0, 0)
+    assert _picked(mat) == {(1, 1): 1.0}
+    s.lf_preview_s, s.lf_preview_t = 5, 0  # beyond the grid: the last column
+    bpy.context.view_layer.update()
+    assert _picked(mat) == {(2, 0): 1.0}
+    assert bpy.ops.affine_bake.preview_light_field() == {"FINISHED"}
+    assert obj.material_slots[0].material == original
     assert sorted(n.name for n in original.node_tree.nodes) == nodes_before
     assert scenes.scene_state() == before
 
