@@ -107,6 +107,20 @@ class ViewRenderer:
         bpy.data.images.remove(st["img"])
 
 
+def read_render(path: Path) -> np.ndarray:
+    """A rendered PNG as (H, W, 4) floats in [0, 1], row 0 at the top."""
+    import bpy
+
+    img = bpy.data.images.load(str(path), check_existing=False)
+    try:
+        w, h = img.size
+        px = np.empty(w * h * img.channels, dtype=np.float32)
+        img.pixels.foreach_get(px)
+    finally:
+        bpy.data.images.remove(img)
+    return px.reshape(h, w, -1)[::-1]
+
+
 def render_views(scene, obj, grid: CameraGrid, values: np.ndarray, out_dir: Path,
                  views: list[int] | None = None, resolution: tuple[int, int] | None = None,
                  samples: int = 1) -> list[str]:

@@ -257,6 +257,10 @@ class LightFieldJob(SlicedJob):
                     self.progress = tex_end + (0.97 - tex_end) * (view + 1) / self.grid.views
                 renderer.close()
                 renderer = None
+                self.message = "writing the sweep"
+                yield
+                self._write_sweep(staging)
+                extra["sweep"] = final["sweep"]
             self.message = "writing files"
             yield
             stats = self._stats(leaves, lf, res, auto)
@@ -270,6 +274,17 @@ class LightFieldJob(SlicedJob):
                 shutil.rmtree(staging, ignore_errors=True)
         stats["files"] = files
         return JobOutcome(summary=_summary(stats), stats=stats, files=files)
+
+    def _write_sweep(self, staging: Path) -> None:
+        """The rendered views in a serpentine sweep across the grid, as an animated GIF."""
+        from ..blender.lightfield_views import read_render
+        from ..lightfield.outputs import part_name
+        from ..lightfield.sweep import sweep_order, write_gif
+
+        g = self.grid
+        frames = (read_render(staging / f"input_{part_name(v)}.png")
+                  for v in sweep_order(g.num_x, g.num_y))
+        write_gif(frames, staging / f"{self.request.name}_sweep.gif")
 
     def _stats(self, leaves, lf, res: int, auto) -> dict:
         from ..lightfield import refine4d

@@ -155,7 +155,8 @@ def output_paths(out_dir: Path, name: str, grid: CameraGrid | None = None,
                  texture: bool = True, views: bool = False, bounds: bool = True
                  ) -> dict[str, Path]:
     """Every path a light field named `name` writes into `out_dir`: {kind: path}; the
-    EEVEE views (with `views` and a grid) as "view:Cam000" …."""
+    EEVEE views (with `views` and a grid) as "view:Cam000" …, and their sweep
+    ("sweep", an animated GIF)."""
     out = Path(out_dir)
     files = {"parameters": out / "parameters.cfg", "stats": out / f"{name}.stats.json"}
     if texture:
@@ -165,6 +166,7 @@ def output_paths(out_dir: Path, name: str, grid: CameraGrid | None = None,
     if views and grid is not None:
         files.update({f"view:{part_name(v)}": out / f"input_{part_name(v)}.png"
                       for v in range(grid.views)})
+        files["sweep"] = out / f"{name}_sweep.gif"
     return files
 
 

@@ -16,6 +16,7 @@ import mathutils
 import numpy as np
 import OpenEXR
 import pytest
+from PIL import Image
 
 import affine_bake
 from affine_bake import cli
@@ -101,11 +102,23 @@ def test_cli_happy_path_files(blend, tmp_path, capsys):
     pngs = [f"lightfield_png/texture_Cam{v:03d}.png" for v in range(9)]
     views = [f"input_Cam{v:03d}.png" for v in range(9)]
     assert _tree(out) == sorted(["lightfield.exr", "lightfield.bounds.exr", "lightfield_png",
-                                 "parameters.cfg", "lightfield.stats.json", *pngs, *views])
+                                 "parameters.cfg", "lightfield.stats.json", "lightfield_sweep.gif",
+                                 *pngs, *views])
     assert _tree(tmp_path) == sorted(["lf", *("lf/" + p for p in _tree(out))])
     view4 = bpy.data.images.load(str(out / "input_Cam004.png"))
     assert tuple(view4.size) == (16, 16)
     bpy.data.images.remove(view4)
+    # the sweep: every rendered view once, serpentine across the grid, read by Pillow
+    assert st["files"]["sweep"] == str(out / "lightfield_sweep.gif")
+    with Image.open(out / "lightfield_sweep.gif") as gif:
+        assert gif.n_frames == 9 and gif.size == (16, 16) and gif.info["loop"] == 0
+        for frame, view in enumerate([0, 1, 2, 5, 4, 3, 6, 7, 8]):
+            gif.seek(frame)
+            got = np.asarray(gif.convert("RGB"), dtype=np.float64) / 255.0
+            with Image.open(out / f"input_Cam{view:03d}.png") as png:
+                want = np.asarray(png.convert("RGB"), dtype=np.float64) / 255.0
+            assert np.abs(got.mean(axis=(0, 1)) - want.mean(axis=(0, 1))).max() < 0.02, view
+            assert np.abs(got - want).max() <= 0.21, view  # one palette step, dithered
 
     # existing outputs without --overwrite: exit 2, nothing touched
     before = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
