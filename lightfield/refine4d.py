@@ -282,6 +282,7 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
     st_all = grid.grid_coords()
     before = sampler.point_samples
     i0, i1 = _texel_ranges(leaves.box_lo[:, :2], leaves.box_hi[:, :2], res)
+    static = _StaticTexels(leaves, grid, (order, skeys, T), tri, uv, (i0, i1), res, bt)
     for vi, view in enumerate(views):
         vals = np.zeros((res * res, C), dtype=dtype)  # one view at a time, then stored
         blo_out = np.full((res * res, C), np.nan, dtype=bt)
@@ -301,7 +302,8 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
             px = i0[cand[item], 0] + k % ww
             py = i0[cand[item], 1] + k // ww
             leaf_of[py * res + px] = cand[item]
-        idx = np.flatnonzero(cover & (leaf_of >= 0))
+        here = static.leaf_is(leaf_of)  # texels the view-wide models give at once
+        idx = np.flatnonzero(cover & (leaf_of >= 0) & ~here)
         x = np.concatenate([uv[idx], np.tile([[s, t]], (len(idx), 1))], axis=1)
         key = leaf_of[idx] * T + tri[idx]
         pos = np.searchsorted(skeys, key)
@@ -333,12 +335,78 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
                                         _down(pv, bt))
             bhi_out[missing] = np.where(ok[:, None], _up(leaves.hi[np.maximum(lf, 0)], bt),
                                         _up(pv, bt))
+        static.fill(here, s, t, vals, blo_out, bhi_out)
         _store(pv_all, vi, vals, res)
         _store(plo_all, vi, blo_out, res)
         _store(phi_all, vi, bhi_out, res)
         yield (vi + 1) / len(views)
     return RegularLightField(values, lo_all, hi_all, cover.reshape(res, res),
                              sampler.point_samples - before)
+
+
+class _StaticTexels:
+    """The texels whose centre lies in a converged leaf spanning every view: their models'
+    (u, v) part is gathered once, so a view costs two multiply-adds per texel there (the
+    models' s and t terms), not a gather of the whole model."""
+
+    def __init__(self, leaves: LightFieldLeaves, grid, lookup: tuple, tri: np.ndarray,
+                 uv: np.ndarray, ranges: tuple, res: int, bound_type) -> None:
+        order, skeys, T = lookup
+        i0, i1 = ranges
+        eps = 1e-9
+        blo, bhi = leaves.box_lo, leaves.box_hi
+        full = ((blo[:, 2] <= eps) & (bhi[:, 2] >= grid.s_range[1] - eps)
+                & (blo[:, 3] <= eps) & (bhi[:, 3] >= grid.t_range[1] - eps)
+                & ((leaves.flags & CONVERGED) != 0))
+        self.leaf = np.full(res * res, -1, dtype=np.int64)
+        cand = np.flatnonzero(full)
+        w = np.maximum(i1[cand, 0] - i0[cand, 0] + 1, 0)
+        h = np.maximum(i1[cand, 1] - i0[cand, 1] + 1, 0)
+        cnt = w * h
+        item = np.repeat(np.arange(len(cand)), cnt)
+        k = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        px = i0[cand[item], 0] + k % w[item]
+        py = i0[cand[item], 1] + k // w[item]
+        self.leaf[py * res + px] = cand[item]
+        texel = np.flatnonzero((self.leaf >= 0) & (tri >= 0))
+        m = leaves.models
+        key = self.leaf[texel] * T + tri[texel]
+        pos = np.minimum(np.searchsorted(skeys, key), max(len(skeys) - 1, 0))
+        found = (skeys[pos] == key) if len(skeys) else np.zeros(len(key), bool)
+        self.leaf[texel[~found]] = -1
+        texel, pair = texel[found], order[pos[found]]
+        mid = 0.5 * (m.box_lo[pair] + m.box_hi[pair])
+        half = 0.5 * (m.box_hi[pair] - m.box_lo[pair])
+        inv = np.where(half > 0, 1.0 / np.where(half > 0, half, 1.0), 0.0)
+        e_uv = np.clip((uv[texel] - mid[:, :2]) * inv[:, :2], -1.0, 1.0)
+        coef = m.coef[pair]
+        self.texel = texel
+        self.base = m.c[pair] + coef[:, :, 0] * e_uv[:, :1] + coef[:, :, 1] * e_uv[:, 1:]
+        self.coef_st = coef[:, :, 2:]
+        self.mid_st, self.inv_st = mid[:, 2:], inv[:, 2:]
+        self.lo, self.hi = m.lo[pair], m.hi[pair]
+        self.lo_out, self.hi_out = _down(self.lo, bound_type), _up(self.hi, bound_type)
+
+    def leaf_is(self, leaf_of: np.ndarray) -> np.ndarray:
+        """Texels this view reads from their view-wide leaf (res² bool)."""
+        return (self.leaf >= 0) & (leaf_of == self.leaf)
+
+    def fill(self, here: np.ndarray, s: float, t: float, vals, blo_out, bhi_out) -> None:
+        """The texels `here` at view (s, t): the models' values and their pair bounds."""
+        rows = here[self.texel]
+        every = bool(rows.all())
+        if not (every or rows.any()):
+            return
+        pick = slice(None) if every else rows  # a slice, not a gather, in the usual case
+        e = np.clip((np.array([s, t]) - self.mid_st[pick]) * self.inv_st[pick], -1.0, 1.0)
+        coef = self.coef_st[pick]
+        val = self.base[pick] + coef[:, :, 0] * e[:, :1]
+        val += coef[:, :, 1] * e[:, 1:]
+        np.clip(val, self.lo[pick], self.hi[pick], out=val)
+        dest = self.texel[pick]
+        vals[dest] = val
+        blo_out[dest] = self.lo_out[pick]
+        bhi_out[dest] = self.hi_out[pick]
 
 
 def sample_regular_steps(sampler: LightFieldSampler, resolution: int, dtype=np.float32,
