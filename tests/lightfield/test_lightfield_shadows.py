@@ -10,9 +10,8 @@ import bpy
 import numpy as np
 import pytest
 
-from affine_bake.blender.materials import new_node_material
 from affine_bake.jobs.lightfield import light_field_sampler
-from affine_bake.lightfield import camera_plane, refine4d
+from affine_bake.lightfield import refine4d
 from affine_bake.tests.support import oracle, scenes
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
@@ -32,29 +31,23 @@ def _sampler(obj, sc, grid):
         return light_field_sampler(obj, sc, grid=grid)
 
 
-def suzanne_scene():
-    """Suzanne (flat shaded, Smart UV Project) under the light-field rig."""
-    oracle.reset_scene()
-    sc = bpy.context.scene
+def add_suzanne():
+    """Suzanne, flat shaded, unwrapped by Smart UV Project."""
     bpy.ops.mesh.primitive_monkey_add(size=2.0)
     obj = bpy.context.active_object
     bpy.ops.object.mode_set(mode="EDIT")
     bpy.ops.mesh.select_all(action="SELECT")
     bpy.ops.uv.smart_project(island_margin=0.02)
     bpy.ops.object.mode_set(mode="OBJECT")
-    mat, nt, out = new_node_material("Suzanne")
-    nt.links.new(diffuse(nt).outputs[0], out.inputs["Surface"])
-    obj.data.materials.append(mat)
-    oracle.add_light_field_rig()
-    grid = camera_plane.grid_from_scene(sc, target=obj, num_x=3, num_y=3, baseline=0.3)
-    return sc, obj, mat, grid
+    return obj
 
 
 @pytest.mark.parametrize("scene, res, views", [(scenes.shadow_scene, RES, None),
                                                (None, 2 * RES, [0, 4, 8])],
                          ids=["box_on_floor", "suzanne"])
 def test_refined_views_match_cycles_with_shadows(scene, res, views):
-    sc, obj, mat, grid = scenes.shadow_scene(diffuse) if scene else suzanne_scene()
+    sc, obj, mat, grid = (scenes.shadow_scene(diffuse) if scene else
+                          scenes.light_field_scene(diffuse, mesh=add_suzanne))
     s = _sampler(obj, sc, grid)
     leaves = refine4d.refine(s, res, tolerance=1e-3)
     lf = refine4d.regular(leaves, s, res)

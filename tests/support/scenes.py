@@ -199,10 +199,12 @@ def scene_state():
              for o in bpy.data.objects})
 
 
-def light_field_scene(make_material, grid_n=3, baseline=0.3):
+def light_field_scene(make_material, grid_n=3, baseline=0.3, mesh=None):
+    """A fresh scene with the light-field rig and `mesh()` (default: a 2 m plane) whose
+    surface is `make_material(node_tree)`; returns (scene, object, material, grid)."""
     oracle.reset_scene()
     sc = bpy.context.scene
-    obj = oracle.add_plane(2.0)
+    obj = oracle.add_plane(2.0) if mesh is None else mesh()
     mat, nt, out = new_node_material("LF")
     nt.links.new(make_material(nt).outputs[0], out.inputs["Surface"])
     obj.data.materials.append(mat)
@@ -245,16 +247,7 @@ def add_box_on_floor(name: str = "BoxOnFloor") -> bpy.types.Object:
 def shadow_scene(make_material, grid_n=3, baseline=0.3):
     """`light_field_scene` with the box on the floor (`add_box_on_floor`) in place of the
     plane: under the rig's oblique Sun the box casts a shadow on the floor and on itself."""
-    oracle.reset_scene()
-    sc = bpy.context.scene
-    obj = add_box_on_floor()
-    mat, nt, out = new_node_material("LFShadow")
-    nt.links.new(make_material(nt).outputs[0], out.inputs["Surface"])
-    obj.data.materials.append(mat)
-    oracle.add_light_field_rig()
-    grid = camera_plane.grid_from_scene(sc, target=obj, num_x=grid_n, num_y=grid_n,
-                                        baseline=baseline)
-    return sc, obj, mat, grid
+    return light_field_scene(make_material, grid_n, baseline, mesh=add_box_on_floor)
 
 
 def glossy(nt):
