@@ -2,6 +2,7 @@
 
     python bench/bench_lightfield.py memory [--sizes 3x128,5x256,9x256] [--full]
     python bench/bench_lightfield.py cycles [--grids 9,17] [--res 256] [--repeats 3]
+                                            (two grids or more: docs/img/lightfield_grid.png)
     python bench/bench_lightfield.py all          # both; docs/data/lightfield.json
 
 The scene (both): a 2 m plane, mostly Diffuse with a Glossy (GGX, roughness 0.3) patch where
@@ -221,6 +222,33 @@ def bench_cycles(grid_n: int, res: int, repeats: int) -> dict:
     }
 
 
+def plot_grid_chart(rows: list[dict], path: Path) -> None:
+    """Evaluations and wall time against the number of views, ours beside Cycles."""
+    import matplotlib
+    import matplotlib.ticker
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = sorted(rows, key=lambda r: r["views"])
+    views = [r["views"] for r in rows]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 3.4))
+    ax1.loglog(views, [r["ours_evaluations"] for r in rows], "o-", label="ours (adaptive)")
+    ax1.loglog(views, [r["cycles_evaluations"] for r in rows], "s--", label="Cycles (every texel)")
+    ax1.set(xlabel="views", ylabel="shader evaluations", title=f"{rows[0]['res']}² per view")
+    ax2.loglog(views, [r["ours_wall_s"] for r in rows], "o-", label="ours")
+    ax2.loglog(views, [r["cycles_total_s"] for r in rows], "s--", label="Cycles")
+    ax2.set(xlabel="views", ylabel="wall s", title="wall time")
+    for ax in (ax1, ax2):
+        ax.set_xticks(views, [str(v) for v in views])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.legend()
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=72)
+    plt.close(fig)
+
+
 # --------------------------------------------------------------------------- report
 def write(result: dict, name: str = "lightfield") -> dict:
     """Merge `result` into OUT/name.json (a memory run keeps the Cycles section and the
@@ -261,6 +289,8 @@ def main(argv: list[str] | None = None) -> int:
         result[key] = bench_memory(_sizes(a.sizes), a.full, a.half)
     if a.cmd in ("cycles", "all"):
         result["cycles"] = [bench_cycles(int(g), a.res, a.repeats) for g in a.grids.split(",")]
+        if len(result["cycles"]) > 1:
+            plot_grid_chart(result["cycles"], ROOT / "docs" / "img" / "lightfield_grid.png")
     print(doc_tables.lightfield_md(write(result)))
     return 0
 

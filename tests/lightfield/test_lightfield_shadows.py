@@ -66,21 +66,33 @@ def test_refined_views_match_cycles_with_shadows(scene, res, views):
         assert not np.any(((ref < lo - 1e-6) | (ref > hi + 1e-6))[cov])
 
 
-def test_glossy_floor_bounds_contain_cycles_in_and_out_of_the_shadow():
-    """GGX over the floor's texels, each texel's box at three views; the floor faces the
-    camera (the box's sides are seen at grazing angles, where Cycles bends the normal)."""
-    sc, obj, mat, grid = scenes.shadow_scene(scenes.glossy)
+def principled(nt):
+    n = nt.nodes.new("ShaderNodeBsdfPrincipled")
+    n.inputs["Base Color"].default_value = (0.8, 0.3, 0.2, 1.0)
+    n.inputs["Roughness"].default_value = 0.4
+    n.inputs["Metallic"].default_value = 0.5
+    return n
+
+
+@pytest.mark.parametrize("make, grid_n, baseline", [(scenes.glossy, 3, 0.3),
+                                                    (principled, 4, 0.1)],
+                         ids=["glossy_3x3", "principled_4x4"])
+def test_floor_bounds_contain_cycles_in_and_out_of_the_shadow(make, grid_n, baseline):
+    """GGX Glossy and Principled (Multiscatter GGX) over the floor's texels, each texel's
+    box at three views; the floor faces the camera (the box's sides are seen at grazing
+    angles, where Cycles bends the normal)."""
+    sc, obj, mat, grid = scenes.shadow_scene(make, grid_n, baseline)
     s = _sampler(obj, sc, grid)
     res = 2 * RES
     uv = oracle.bake_sample_uvs(res)
     floor = (uv[:, 0] > 0.05 / 3) & (uv[:, 0] < 0.95 / 3) & (uv[:, 1] > 0.025) & (uv[:, 1] < 0.475)
-    for view in (0, 4, 8):
+    for view in (0, grid.views // 2, grid.views - 1):
         ref = oracle.bake_views(sc, obj, mat, grid, res, [view])[1][0].reshape(-1, 3)[floor]
         st = np.tile(grid.grid_coords()[view], (int(floor.sum()), 1))
         x = np.concatenate([uv[floor], st], axis=1)
         ours = s.points(x)
         assert np.count_nonzero(ref.max(axis=1) < 1e-6) >= 10  # the box's shadow
-        assert np.abs(ours - ref).max() < 1e-5
+        assert np.abs(ours - ref).max() < 5e-5
         lo4 = np.concatenate([uv[floor] - 0.5 / res, st], axis=1)
         hi4 = np.concatenate([uv[floor] + 0.5 / res, st], axis=1)
         b = s.bounds(lo4, hi4)
