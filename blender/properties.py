@@ -31,6 +31,8 @@ TARGETS = [
 LF_METHODS = [(name, *METHOD_TEXT[name]) for name in RANGE_METHODS] + [
     ("mc", "Point samples", "Shader evaluated at every texel centre of every view, no bound"),
 ]
+
+
 def _pick_view(settings, context) -> None:
     from .lightfield_preview import pick_view
 

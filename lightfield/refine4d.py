@@ -282,7 +282,8 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
     st_all = grid.grid_coords()
     before = sampler.point_samples
     i0, i1 = _texel_ranges(leaves.box_lo[:, :2], leaves.box_hi[:, :2], res)
-    static = _StaticTexels(leaves, grid, (order, skeys, T), tri, uv, (i0, i1), res, bt)
+    lookup = (order, skeys)
+    static = _StaticTexels(leaves, grid, lookup, T, tri, uv, (i0, i1), res, bt)
     for vi, view in enumerate(views):
         vals = np.zeros((res * res, C), dtype=dtype)  # one view at a time, then stored
         blo_out = np.full((res * res, C), np.nan, dtype=bt)
@@ -291,28 +292,15 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
         cand = np.flatnonzero((leaves.box_lo[:, 2] <= s + 1e-9) & (leaves.box_hi[:, 2] >= s - 1e-9)
                               & (leaves.box_lo[:, 3] <= t + 1e-9)
                               & (leaves.box_hi[:, 3] >= t - 1e-9))
-        leaf_of = np.full(res * res, -1, dtype=np.int64)
-        if len(cand):
-            w = np.maximum(i1[cand, 0] - i0[cand, 0] + 1, 0)
-            h = np.maximum(i1[cand, 1] - i0[cand, 1] + 1, 0)
-            cnt = w * h
-            item = np.repeat(np.arange(len(cand)), cnt)
-            k = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-            ww = w[item]
-            px = i0[cand[item], 0] + k % ww
-            py = i0[cand[item], 1] + k // ww
-            leaf_of[py * res + px] = cand[item]
+        leaf_of = _leaf_of_texels(cand, i0, i1, res)
         here = static.leaf_is(leaf_of)  # texels the view-wide models give at once
         idx = np.flatnonzero(cover & (leaf_of >= 0) & ~here)
         x = np.concatenate([uv[idx], np.tile([[s, t]], (len(idx), 1))], axis=1)
-        key = leaf_of[idx] * T + tri[idx]
-        pos = np.searchsorted(skeys, key)
-        pos = np.minimum(pos, max(len(skeys) - 1, 0))
-        found = (len(skeys) > 0) & (skeys[pos] == key) if len(skeys) else np.zeros(len(idx), bool)
+        pair, found = _find_pairs(lookup, leaf_of[idx] * T + tri[idx])
         conv = (leaves.flags[leaf_of[idx]] & CONVERGED) != 0
         limit_idx = idx[found & ~conv]  # unconverged leaf: its model may be off; evaluate
         found &= conv
-        pair = order[pos[found]]
+        pair = pair[found]
         vals[idx[found]] = m.value(pair, x[found]).astype(dtype)
         blo_out[idx[found]] = _down(m.lo[pair], bt)
         bhi_out[idx[found]] = _up(m.hi[pair], bt)
@@ -322,7 +310,7 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
             xl = np.concatenate([uv[limit_idx], np.tile([[s, t]], (len(limit_idx), 1))], axis=1)
             vals[limit_idx] = sampler.points(xl).astype(dtype)
             keyl = leaf_of[limit_idx] * T + tri[limit_idx]
-            pl = order[np.minimum(np.searchsorted(skeys, keyl), len(skeys) - 1)]
+            pl = _find_pairs(lookup, keyl)[0]
             blo_out[limit_idx] = _down(m.lo[pl], bt)
             bhi_out[limit_idx] = _up(m.hi[pl], bt)
         if len(missing):
@@ -344,37 +332,50 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
                              sampler.point_samples - before)
 
 
+def _leaf_of_texels(leaves: np.ndarray, i0: np.ndarray, i1: np.ndarray, res: int) -> np.ndarray:
+    """res² leaf index per texel: each of `leaves` written on the texels whose centres its
+    (u, v) box holds (texel ranges i0..i1), later leaves over earlier ones; −1 elsewhere."""
+    leaf_of = np.full(res * res, -1, dtype=np.int64)
+    w = np.maximum(i1[leaves, 0] - i0[leaves, 0] + 1, 0)
+    h = np.maximum(i1[leaves, 1] - i0[leaves, 1] + 1, 0)
+    cnt = w * h
+    item = np.repeat(np.arange(len(leaves)), cnt)
+    k = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    px = i0[leaves[item], 0] + k % w[item]
+    py = i0[leaves[item], 1] + k // w[item]
+    leaf_of[py * res + px] = leaves[item]
+    return leaf_of
+
+
+def _find_pairs(lookup: tuple, key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(pair index, found) of (leaf, triangle) keys in the models sorted by key
+    (`lookup` = (order, sorted keys))."""
+    order, skeys = lookup
+    if not len(skeys):
+        return np.zeros(len(key), np.int64), np.zeros(len(key), bool)
+    pos = np.minimum(np.searchsorted(skeys, key), len(skeys) - 1)
+    return order[pos], skeys[pos] == key
+
+
 class _StaticTexels:
     """The texels whose centre lies in a converged leaf spanning every view: their models'
     (u, v) part is gathered once, so a view costs two multiply-adds per texel there (the
     models' s and t terms), not a gather of the whole model."""
 
-    def __init__(self, leaves: LightFieldLeaves, grid, lookup: tuple, tri: np.ndarray,
-                 uv: np.ndarray, ranges: tuple, res: int, bound_type) -> None:
-        order, skeys, T = lookup
-        i0, i1 = ranges
+    def __init__(self, leaves: LightFieldLeaves, grid, lookup: tuple, T: int,
+                 tri: np.ndarray, uv: np.ndarray, ranges: tuple, res: int,
+                 bound_type) -> None:
         eps = 1e-9
         blo, bhi = leaves.box_lo, leaves.box_hi
         full = ((blo[:, 2] <= eps) & (bhi[:, 2] >= grid.s_range[1] - eps)
                 & (blo[:, 3] <= eps) & (bhi[:, 3] >= grid.t_range[1] - eps)
                 & ((leaves.flags & CONVERGED) != 0))
-        self.leaf = np.full(res * res, -1, dtype=np.int64)
-        cand = np.flatnonzero(full)
-        w = np.maximum(i1[cand, 0] - i0[cand, 0] + 1, 0)
-        h = np.maximum(i1[cand, 1] - i0[cand, 1] + 1, 0)
-        cnt = w * h
-        item = np.repeat(np.arange(len(cand)), cnt)
-        k = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-        px = i0[cand[item], 0] + k % w[item]
-        py = i0[cand[item], 1] + k // w[item]
-        self.leaf[py * res + px] = cand[item]
+        self.leaf = _leaf_of_texels(np.flatnonzero(full), *ranges, res)
         texel = np.flatnonzero((self.leaf >= 0) & (tri >= 0))
-        m = leaves.models
-        key = self.leaf[texel] * T + tri[texel]
-        pos = np.minimum(np.searchsorted(skeys, key), max(len(skeys) - 1, 0))
-        found = (skeys[pos] == key) if len(skeys) else np.zeros(len(key), bool)
+        pair, found = _find_pairs(lookup, self.leaf[texel] * T + tri[texel])
         self.leaf[texel[~found]] = -1
-        texel, pair = texel[found], order[pos[found]]
+        texel, pair = texel[found], pair[found]
+        m = leaves.models
         mid = 0.5 * (m.box_lo[pair] + m.box_hi[pair])
         half = 0.5 * (m.box_hi[pair] - m.box_lo[pair])
         inv = np.where(half > 0, 1.0 / np.where(half > 0, half, 1.0), 0.0)

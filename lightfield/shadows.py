@@ -59,13 +59,13 @@ class Shadows:
         self.live = length > 1e-30 * max(size, 1e-30) ** 2  # zero-area triangles block nothing
         self.normal = n / np.where(self.live, length, 1.0)[:, None]
         self.offset = np.einsum("ij,ij->i", self.normal, self.world[:, 0])
-        self.enabled = len(loops) <= MAX_TRIANGLES
-        if not self.enabled:
+        enabled = len(loops) <= MAX_TRIANGLES
+        if not enabled:
             warnings.warn(LightFieldWarning(
                 f"object {data.name!r}: {len(loops)} triangles, more than {MAX_TRIANGLES}; "
                 "its shadows on itself are not modelled (every light reaches every point)"),
                 stacklevel=2)
-        self.lights = [self._light(light) if self.enabled else None for light in lights]
+        self.lights = [self._light(light) if enabled else None for light in lights]
 
     # ----------------------------------------------------------------- per light
     def _towards(self, light: Any, x: np.ndarray) -> np.ndarray:
@@ -141,14 +141,11 @@ class Shadows:
         triangle the occluders that share a vertex with it never count as a certain hit
         (Cycles moves a smooth surface's shadow-ray origin off the flat triangle)."""
         n = len(tri)
-        lit, dark = np.ones(n), np.zeros(n)
-        ls = self.lights[index] if self.enabled else None
-        if ls is None or not n:
-            return lit, 1.0 - dark
-        count = ls.indptr[tri + 1] - ls.indptr[tri]
+        ls = self.lights[index]
+        count = (ls.indptr[tri + 1] - ls.indptr[tri]) if ls is not None else np.zeros(n, int)
         total = int(count.sum())
         if not total:
-            return lit, 1.0 - dark
+            return np.ones(n), np.ones(n)
         start = np.repeat(ls.indptr[tri] - np.cumsum(count) + count, count)
         row_all = np.repeat(np.arange(n), count)
         entry_all = start + np.arange(total)
@@ -179,7 +176,8 @@ class Shadows:
         """Light `index`'s visibility as a form of `ar` over the rows' positions P (3
         forms) on mesh triangles `tri`: None where every row is lit for certain; points
         are lit unless shadowed for certain."""
-        if not self.enabled or self.lights[index] is None:
+        ls = self.lights[index]
+        if ls is None or not len(ls.indices):  # no table, or no occluder at all: all lit
             return None
         bounds = [ar.bounds(x) for x in P]
         n = len(tri)
