@@ -74,8 +74,9 @@ class AffineBakeSettings(bpy.types.PropertyGroup):
     )
     resolution: IntProperty(name="Resolution", default=1024, min=8, max=16384)
     max_depth: IntProperty(
-        name="Max Depth", default=14, min=1, max=24,
-        description="Deepest refinement level (may go below one texel to certify edge texels)",
+        name="Max Depth", default=0, min=0, max=24,
+        description="Deepest refinement level, leaf edge 2^-N of the UV square (0: Auto, "
+                    "1/8 texel, deeper where texels stay over the tolerance, to 1/64 texel)",
     )
     mc_samples: IntProperty(name="Samples", default=16, min=1, max=4096)
     jobs: IntProperty(name="Processes", default=0, min=0, max=256,

@@ -24,7 +24,10 @@ def add_parser(sub) -> None:
     bake.add_argument("--tolerance", type=float, default=1.0 / 256.0)
     bake.add_argument("--method", choices=BAKE_METHODS, default="aa")
     bake.add_argument("--samples", type=int, default=16, help="samples per texel for mc")
-    bake.add_argument("--max-depth", type=int, default=14)
+    bake.add_argument("--max-depth", type=int,
+                      help="deepest refinement level, leaf edge 2^-N of the UV square "
+                           "(default: 1/8 texel, deeper where texels stay over the tolerance, "
+                           "to 1/64 texel)")
     bake.add_argument("--max-regions", type=int, default=4_000_000,
                       help="region evaluations per map before refinement stops")
     bake.add_argument("--margin", type=int, default=16)

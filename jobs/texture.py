@@ -114,7 +114,7 @@ def request_from_scene(scene: bpy.types.Scene, obj: bpy.types.Object) -> BakeReq
     s = scene.affine_bake
     return BakeRequest(**scene_fields(scene, obj),
                        target=s.socket if s.target == "socket" else s.target,
-                       samples=s.mc_samples, max_depth=s.max_depth, margin=s.margin,
+                       samples=s.mc_samples, max_depth=s.max_depth or None, margin=s.margin,
                        pack_images=s.pack_images, jobs=s.jobs, bits=s.bits,
                        packing=None if s.packing == "none" else s.packing,
                        normal_convention=s.normal_convention)

@@ -163,6 +163,8 @@ def test_headless_bake_then_refuses_to_overwrite(saved_blend, tmp_path):
     stats_path = next(out.glob("*.stats.json"))
     stats = json.loads(stats_path.read_text())
     assert stats["resolution"] == [RES, RES]
+    # the default depth follows the size (1/8 texel, deepened only where texels stay over)
+    assert stats["max_level"] == int(np.log2(RES)) + 3
     mtimes = {p: p.stat().st_mtime_ns for p in out.iterdir()}
     second = _cli(*args, cwd=tmp_path)
     assert second.returncode == 2

@@ -136,5 +136,8 @@ def test_panel_settings_reach_the_request(scene, tmp_path):
         assert (r.packing, r.bits, r.normal_convention) == ("hdrp", "16", "directx")
         s.packing = "none"
         assert jobs.request_from_scene(bpy.context.scene, obj).packing is None
+        assert jobs.request_from_scene(bpy.context.scene, obj).max_depth is None  # 0: Auto
+        s.max_depth = 9
+        assert jobs.request_from_scene(bpy.context.scene, obj).max_depth == 9
     finally:
         affine_bake.unregister()
