@@ -21,8 +21,8 @@ from ..shader_nodes.contract import UVSampler
 from . import outputs, tiles
 from .cluster import ClusterTiles
 from .errorplot import error_plot
-from .pool import SharedWorkers, WorkerPool, resolve_jobs
-from .refine import LIMIT, Leaves, Refiner, RefineStats, corner_cover, grid_roots
+from .pool import PooledBounds, SharedWorkers, WorkerPool, resolve_jobs
+from .refine import LIMIT, Leaves, Refiner, RefineStats, corner_cover, evaluate_bounds, grid_roots
 from .sliced import SlicedJob
 from .texels import (
     Texels,
@@ -155,6 +155,7 @@ class BakeJob(SlicedJob):
             self._pool = ClusterTiles(self.settings.scheduler, sampler.worker_parts())
             self.jobs = max(2, self._pool.workers)
         self._worker_peak = 0
+        self._evaluate, self._pooled_rows = evaluate_bounds, 0
         self._begin()
 
     # stages -----------------------------------------------------------------------
@@ -233,7 +234,8 @@ class BakeJob(SlicedJob):
                         max_depth_reached=int(leaves.level.max()) if len(leaves) else 0)
         self._close_pool()
         extra["workers"] = {"jobs": resolve_jobs(s.jobs), "tiled": self.jobs > 1,
-                            "scheduler": s.scheduler, "worker_peak_rss": self._worker_peak}
+                            "pooled_rows": self._pooled_rows, "scheduler": s.scheduler,
+                            "worker_peak_rss": self._worker_peak}
         return leaves, texels
 
     def _refine_edges(self, leaves: Leaves, counters: dict, start: float, end: float,
@@ -313,7 +315,7 @@ class BakeJob(SlicedJob):
             done = yield from self._tiled(kw, roots, start, end, what)
             if done is not None:
                 return done
-        ref = Refiner(self.sampler, roots=roots, **kw)
+        ref = Refiner(self.sampler, roots=roots, evaluate=self._evaluate, **kw)
         yield from self._drive(ref, start, end, what)
         return ref.leaves(), ref.stats
 
@@ -351,9 +353,13 @@ class BakeJob(SlicedJob):
 
     def _go_serial(self) -> None:
         """The budget binds: it is shared level by level by all roots, so the rest of the
-        bake refines in this process (the result is that of jobs 1)."""
-        self._stop_shared()  # its workers are still refining this bake's tiles
+        bake refines in this process (the result is that of jobs 1), its chunks evaluated
+        on fresh workers (those in hand are still refining this bake's tiles)."""
+        cluster = isinstance(self._pool, ClusterTiles)
+        self._stop_shared()
         self._close_pool()
+        if not cluster:
+            self._evaluate = PooledBounds(self._workers(self.sampler.worker_parts))
         self.jobs = 1
 
     def _stop_shared(self) -> None:
@@ -362,6 +368,8 @@ class BakeJob(SlicedJob):
 
     def _close_pool(self) -> None:
         """Done with the pool: closed if it is this job's own, left running if shared."""
+        self._pooled_rows += getattr(self._evaluate, "rows", 0)
+        self._evaluate = evaluate_bounds
         if self._pool is not None:
             self._worker_peak = max(self._worker_peak, self._pool.peak_rss)
             if self._shared is None or isinstance(self._pool, ClusterTiles):

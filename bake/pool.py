@@ -31,7 +31,11 @@ from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from ..shader_nodes.tape import Tape
 from . import tiles as tiles_mod
+from .refine import evaluate_bounds
 from .tiles import Tile, TileResult
 
 BOOT = Path(__file__).with_name("_worker_boot.py")
@@ -82,11 +86,11 @@ class WorkerPool:
             self._payload = payload
             self._generation += 1
 
-    def _send(self, w: int, tile: Tile) -> None:
+    def _send(self, w: int, kind: str, body: Any) -> None:
         if self._loaded[w] != self._generation:
             self._conns[w].send(("load", self._payload))
             self._loaded[w] = self._generation
-        self._conns[w].send(("tile", tile))
+        self._conns[w].send((kind, body))
 
     def run(self, tiles: list[Tile]) -> Iterator[tuple[float, int]]:
         """Refine every tile; yields (settled area, region evaluations) summed over the
@@ -101,7 +105,7 @@ class WorkerPool:
                 if not queue:
                     break
                 busy[w] = queue.pop()
-                self._send(w, tiles[busy[w]])
+                self._send(w, "tile", tiles[busy[w]])
             for w in self._wait():
                 kind, tile, body = self._receive(w, busy.get(w))
                 if kind == "ready":
@@ -116,6 +120,26 @@ class WorkerPool:
                     del busy[w]
                     left -= 1
             yield (sum(a for a, _ in shown.values()), sum(n for _, n in shown.values()))
+        return results
+
+    def call(self, kind: str, requests: list) -> list:
+        """Each request on an idle worker (``serve``'s `kind`), waiting for all: the
+        results in request order. WorkerError when a worker fails."""
+        todo = list(enumerate(requests))[::-1]
+        busy: dict[int, int] = {}  # worker -> request
+        results: list = [None] * len(requests)
+        while todo or busy:
+            for w in sorted(self._ready - set(busy)):
+                if not todo:
+                    break
+                busy[w], body = todo.pop()
+                self._send(w, kind, body)
+            for w in self._wait():
+                answer, _, body = self._receive(w, None)
+                if answer == "ready":
+                    self._ready.add(w)
+                elif answer == "done":
+                    results[busy.pop(w)] = body
         return results
 
     def _wait(self) -> list[int]:
@@ -144,15 +168,20 @@ class WorkerPool:
         """Stop every worker (at most about STOP_S each) and reap it: none stays behind."""
         for conn in self._conns:
             conn.close()
-        for proc in self._procs:
-            if proc.is_alive():
-                proc.terminate()
-        for proc in self._procs:
-            proc.join(STOP_S)
-            if proc.is_alive():
-                proc.kill()
-                proc.join()
+        _stop(self._procs)
         self._procs, self._conns = [], []
+
+
+def _stop(procs: list) -> None:
+    """Terminate `procs`, then reap each within about STOP_S (killed past it)."""
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in procs:
+        proc.join(STOP_S)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
 
 
 def spawn_worker(entry: str, payload: bytes) -> tuple[Any, Any]:
@@ -204,11 +233,65 @@ class BackgroundCall:
 
     def close(self) -> None:
         self._conn.close()
-        self._proc.terminate()
-        self._proc.join(STOP_S)
-        if self._proc.is_alive():
-            self._proc.kill()
-            self._proc.join()
+        _stop([self._proc])
+
+
+class PooledBounds:
+    """`refine.evaluate_bounds` with a chunk's rows shared out over the workers of `pool`
+    in contiguous parts and concatenated back: a row's bound depends on that row alone,
+    so the result is that of one process, while the refinement's budget and order stay
+    in the caller's Refiner. Tapes travel as `Simplifier.export_tape`."""
+
+    MIN_ROWS = 256  # per worker: fewer rows are evaluated here (sending them costs more)
+
+    def __init__(self, pool: WorkerPool) -> None:
+        self.pool = pool
+        self.rows = 0  # evaluated on the workers
+
+    def __call__(self, sampler, lo, hi, method: str, weights: bool, tape=None,
+                 want_tape: bool = False, mean: bool = False, linear: bool = False,
+                 split_rows=None):
+        n = len(lo)
+        k = min(self.pool.size, n // self.MIN_ROWS)
+        if k < 2:
+            return evaluate_bounds(sampler, lo, hi, method, weights, tape, want_tape, mean,
+                                   linear, split_rows)
+        cuts = [n * i // k for i in range(k + 1)]
+        requests = [(lo[a:b], hi[a:b], method, weights,
+                     None if tape is None else sampler.simplifier.export_tape(tape.take(
+                         slice(a, b))), want_tape, mean, linear,
+                     None if split_rows is None else split_rows[a:b])
+                    for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+        parts = self.pool.call("bounds", requests)
+        self.rows += n
+        return _joined_bounds(sampler, parts)
+
+
+def remote_bounds(sampler, request: tuple) -> tuple:
+    """A worker's part of `PooledBounds`: the tapes in and out as portable data."""
+    lo, hi, method, weights, tape, want_tape, mean, linear, split_rows = request
+    if tape is not None:
+        tape = sampler.simplifier.import_tape(tape)
+    blo, bhi, w, own, means, lin = evaluate_bounds(sampler, lo, hi, method, weights, tape,
+                                                   want_tape, mean, linear, split_rows)
+    own = None if own is None else sampler.simplifier.export_tape(own)
+    return blo, bhi, w, own, means, lin
+
+
+def _joined_bounds(sampler, parts: list[tuple]) -> tuple:
+    """`evaluate_bounds`' tuple of the row parts, in order."""
+    def join(i):
+        if parts[0][i] is None:
+            return None
+        if isinstance(parts[0][i], tuple):
+            return tuple(np.concatenate([p[i][j] for p in parts])
+                         for j in range(len(parts[0][i])))
+        return np.concatenate([p[i] for p in parts])
+
+    tape = None
+    if parts[0][3] is not None:
+        tape = Tape.concat([sampler.simplifier.import_tape(p[3]) for p in parts])
+    return join(0), join(1), join(2), tape, join(4), join(5)
 
 
 @contextmanager
@@ -256,8 +339,7 @@ def serve(conn, payload: bytes) -> None:
     """A worker's life: rebuild the sampler, then refine the tiles it is sent (rebuilding
     the sampler when another is loaded) until its connection closes; an error is sent back
     and ends the worker."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C cancels through the parent
-    _exit_with_parent()
+    _worker_setup()
     from ..shader_nodes.sampler import Sampler
 
     try:
@@ -270,6 +352,9 @@ def serve(conn, payload: bytes) -> None:
                 return
             if kind == "load":
                 sampler = Sampler.from_worker_parts(pickle.loads(body))
+                continue
+            if kind == "bounds":
+                conn.send(("done", remote_bounds(sampler, body)))
                 continue
             result = tiles_mod.refine(sampler, body,
                                       lambda area, n: conn.send(("progress", (area, n))))
@@ -286,8 +371,7 @@ def serve_calls(conn, _payload: bytes) -> None:
     (or its error) until its connection closes."""
     import importlib
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _exit_with_parent()
+    _worker_setup()
     while True:
         try:
             function, args = conn.recv()
@@ -309,8 +393,10 @@ def _picklable(exc: Exception) -> Exception:
         return WorkerError(f"{type(exc).__name__}: {exc}")
 
 
-def _exit_with_parent() -> None:
-    """End this worker as soon as its parent is gone (Blender closed or killed)."""
+def _worker_setup() -> None:
+    """Ctrl-C cancels through the parent, not here; the worker ends with its parent
+    (Blender closed or killed)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     parent = multiprocessing.parent_process()
     if parent is None:
         return

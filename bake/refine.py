@@ -31,7 +31,7 @@ so it converges on that bound (flag MEAN). ``points`` serves the edge test and
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -325,6 +325,7 @@ class Refiner:
     linear: bool = False
     linear_share: float = 1.0  # the share of the tolerance a LINEAR leaf's rest may take
     root_ids: np.ndarray | None = None  # (R,) the roots' indices in the order key (arange)
+    evaluate: Callable = evaluate_bounds  # or one with the same results (pool.PooledBounds)
     stats: RefineStats = field(default_factory=RefineStats)
 
     def __post_init__(self) -> None:
@@ -391,7 +392,7 @@ class Refiner:
                   else np.zeros(len(lo), dtype=bool))
         parent_tape = tape
         can_tol = (level < self.max_level).any(axis=1)
-        blo, bhi, w, tape, means, lin = evaluate_bounds(
+        blo, bhi, w, tape, means, lin = self.evaluate(
             self.sampler, lo, hi, self.method, self.uses_axis_weights, tape, self.uses_tapes,
             nested.any(), self.uses_linear,  # a jump split pays on boxes that may stay:
             (~can_tol * JUMP_AT_LIMIT | nested * JUMP_BY_MEAN).astype(np.uint8)

@@ -442,6 +442,33 @@ class Simplifier:
                     rr[rows, j] = parent.vals[rows, col + 1]
         return self._pack(fold, choice, acc, kk, rr)
 
+    def _sig_id(self, fold, choice) -> int:
+        """The signature id of one region's decisions, registered when new."""
+        key = fold.tobytes() + choice.tobytes()
+        if key not in self.sigs:
+            self.sigs[key] = len(self.sig_rows)
+            self.sig_rows.append((fold.copy(), choice.copy()))
+        return self.sigs[key]
+
+    def export_tape(self, tape: Tape) -> tuple:
+        """`tape` for another Simplifier of the same program (in a worker process):
+        signature ids are local, so they travel as their (fold, choice) rows, with the
+        structure kinds their plans read."""
+        np = self._np
+        used = np.unique(tape.sig[tape.sig >= 0])
+        return (used, [self.sig_rows[int(s)] for s in used], list(self.kinds), tape.sig,
+                tape.vals)
+
+    def import_tape(self, data: tuple) -> Tape:
+        """The Tape that another Simplifier's `export_tape` packed, in this one's ids."""
+        np = self._np
+        used, rows, kinds, sig, vals = data
+        self.kinds = [mine if mine is not None else theirs
+                      for mine, theirs in zip(self.kinds, kinds, strict=True)]
+        ids = np.array([self._sig_id(fold, choice) for fold, choice in rows] + [-1],
+                       dtype=np.int64)
+        return Tape(ids[np.where(sig >= 0, np.searchsorted(used, sig), len(used))], vals)
+
     def _pack(self, fold, choice, acc, kk, rr) -> Tape:
         np = self._np
         n = len(fold)
@@ -463,15 +490,8 @@ class Simplifier:
                 np.dtype((np.void, width))).reshape(-1), return_index=True,
                 return_inverse=True)
         inv = np.asarray(inv).reshape(-1)
-        ids = []
-        for f in first:
-            row_fold, row_choice = fold[rows[f]], choice[rows[f]]
-            b = row_fold.tobytes() + row_choice.tobytes()
-            if b not in self.sigs:
-                self.sigs[b] = len(self.sig_rows)
-                self.sig_rows.append((row_fold.copy(), row_choice.copy()))
-            ids.append(self.sigs[b])
-        ids = np.asarray(ids, dtype=np.int64)
+        ids = np.asarray([self._sig_id(fold[rows[f]], choice[rows[f]]) for f in first],
+                         dtype=np.int64)
         sig[rows] = ids[inv]
         width = max(self.plan(int(s)).width for s in ids)
         vals = np.full((n, width), np.nan)

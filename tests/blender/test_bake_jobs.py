@@ -71,6 +71,28 @@ def test_two_workers_bake_the_same_bytes_as_one_process(scene, tmp_path, resolut
             assert np.array_equal(a[plane], b[plane], equal_nan=True)
 
 
+def test_a_bake_that_spends_its_budget_on_workers_has_the_bytes_of_one_process(
+        scene, tmp_path):
+    """The budget is shared level by level by all roots, so once the tiles' evaluations
+    pass it the bake refines in one Refiner, its chunks evaluated on the workers."""
+    obj = noise_plane()
+    files, outcomes = {}, {}
+    for jobs in (1, 2):
+        job = TextureBakeJob(texture_request(obj, tmp_path / f"jobs{jobs}", jobs=jobs,
+                                             resolution=64, tolerance=1 / 256, margin=2,
+                                             max_regions=20_000))
+        outcomes[jobs] = job.run()
+        assert outcomes[jobs].error is None
+        files[jobs] = outcomes[jobs].stats["files"]
+    one, two = (outcomes[j].stats for j in (1, 2))
+    assert one["area_samples"] == two["area_samples"] == 20_000  # the budget binds
+    assert one["pixels_over_tolerance"] == two["pixels_over_tolerance"] > 0
+    assert one["workers"]["pooled_rows"] == 0
+    assert two["workers"]["pooled_rows"] > 10_000  # most rows were evaluated on workers
+    for key in ("texture", "bounds", "png", "error_plot"):
+        assert open(files[1][key], "rb").read() == open(files[2][key], "rb").read(), key
+
+
 def test_workers_never_load_bpy_and_end_when_closed(scene):
     obj = noise_plane()
     sampler = api.Sampler(obj, "emit")
