@@ -62,7 +62,7 @@ class ClusterTiles:
         self.peak_rss = 0  # not measured on a cluster
         self._futures: list = []
 
-    def run(self, tiles: list[Tile]) -> Iterator[tuple[float, int]]:
+    def run(self, tiles: list[Tile]) -> Iterator[tuple[float, int, int]]:
         """Refine every tile on the cluster; yields progress, returns the TileResults."""
         self._futures = [self.client.submit(refine_tile, self._key, self._parts, tile,
                                             pure=False) for tile in tiles]
@@ -75,8 +75,8 @@ class ClusterTiles:
             finished = [(t, f.result()) for t, f in done if f.status == "finished"]
             if len(finished) == len(tiles):
                 return [r for _, r in finished]
-            yield (sum(t.area for t, _ in finished),
-                   sum(r.stats.area_samples for _, r in finished))
+            evaluations = sum(r.stats.area_samples for _, r in finished)
+            yield sum(t.area for t, _ in finished), evaluations, evaluations
             time.sleep(POLL_S)
 
     def close(self) -> None:

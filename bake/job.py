@@ -328,11 +328,11 @@ class BakeJob(SlicedJob):
         run = self._workers(parts).run(work)
         while True:
             try:
-                area, evaluations = next(run)
+                area, evaluations, certain = next(run)
             except StopIteration as finished:
                 results = finished.value
                 break
-            if tiles.over_budget(evaluations, work):
+            if tiles.over_budget(certain, work):
                 return self._go_serial()
             where = "cluster workers" if self.settings.scheduler else "workers"
             yield start + (end - start) * area / total, (

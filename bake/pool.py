@@ -92,12 +92,13 @@ class WorkerPool:
             self._loaded[w] = self._generation
         self._conns[w].send((kind, body))
 
-    def run(self, tiles: list[Tile]) -> Iterator[tuple[float, int]]:
-        """Refine every tile; yields (settled area, region evaluations) summed over the
-        tiles; returns the TileResults in tile order. WorkerError when a worker fails."""
+    def run(self, tiles: list[Tile]) -> Iterator[tuple[float, int, int]]:
+        """Refine every tile; yields (settled area, region evaluations, certain evaluations)
+        summed over the tiles; returns the TileResults in tile order. WorkerError when a
+        worker fails."""
         queue = list(range(len(tiles)))[::-1]
         busy: dict[int, int] = {}  # worker -> tile
-        shown: dict[int, tuple[float, int]] = {}
+        shown: dict[int, tuple[float, int, int]] = {}
         results: list[TileResult | None] = [None] * len(tiles)
         left = len(tiles)
         while left:
@@ -114,12 +115,14 @@ class WorkerPool:
                     shown[tile] = body
                 else:  # done
                     results[tile] = body
-                    shown[tile] = (tiles[tile].area, body.stats.area_samples)
+                    shown[tile] = (tiles[tile].area, body.stats.area_samples,
+                                   body.stats.area_samples)
                     self.peak_rss = max(self.peak_rss, body.peak_rss)
                     self.bpy_loaded |= body.bpy_loaded
                     del busy[w]
                     left -= 1
-            yield (sum(a for a, _ in shown.values()), sum(n for _, n in shown.values()))
+            yield (sum(a for a, _, _ in shown.values()), sum(n for _, n, _ in shown.values()),
+                   sum(c for _, _, c in shown.values()))
         return results
 
     def call(self, kind: str, requests: list) -> list:
@@ -238,11 +241,12 @@ class BackgroundCall:
 
 class PooledBounds:
     """`refine.evaluate_bounds` with a chunk's rows shared out over the workers of `pool`
-    in contiguous parts and concatenated back: a row's bound depends on that row alone,
-    so the result is that of one process, while the refinement's budget and order stay
-    in the caller's Refiner. Tapes travel as `Simplifier.export_tape`."""
+    and put back in order: a row's bound depends on that row alone, so the result is that
+    of one process, while the refinement's budget and order stay in the caller's Refiner.
+    Part j of k (one per worker: a call of the sampler has a fixed cost) takes rows j,
+    j + k, … (neighbouring rows cost alike). Tapes travel as `Simplifier.export_tape`."""
 
-    MIN_ROWS = 256  # per worker: fewer rows are evaluated here (sending them costs more)
+    MIN_ROWS = 256  # per part: fewer rows are evaluated here (sending them costs more)
 
     def __init__(self, pool: WorkerPool) -> None:
         self.pool = pool
@@ -256,15 +260,14 @@ class PooledBounds:
         if k < 2:
             return evaluate_bounds(sampler, lo, hi, method, weights, tape, want_tape, mean,
                                    linear, split_rows)
-        cuts = [n * i // k for i in range(k + 1)]
-        requests = [(lo[a:b], hi[a:b], method, weights,
-                     None if tape is None else sampler.simplifier.export_tape(tape.take(
-                         slice(a, b))), want_tape, mean, linear,
-                     None if split_rows is None else split_rows[a:b])
-                    for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+        rows = [np.arange(j, n, k) for j in range(k)]
+        requests = [(lo[r], hi[r], method, weights,
+                     None if tape is None else sampler.simplifier.export_tape(tape.take(r)),
+                     want_tape, mean, linear, None if split_rows is None else split_rows[r])
+                    for r in rows]
         parts = self.pool.call("bounds", requests)
         self.rows += n
-        return _joined_bounds(sampler, parts)
+        return _joined_bounds(sampler, parts, np.argsort(np.concatenate(rows)))
 
 
 def remote_bounds(sampler, request: tuple) -> tuple:
@@ -278,19 +281,20 @@ def remote_bounds(sampler, request: tuple) -> tuple:
     return blo, bhi, w, own, means, lin
 
 
-def _joined_bounds(sampler, parts: list[tuple]) -> tuple:
-    """`evaluate_bounds`' tuple of the row parts, in order."""
+def _joined_bounds(sampler, parts: list[tuple], order: np.ndarray) -> tuple:
+    """`evaluate_bounds`' tuple of the row parts, their concatenation's rows taken in
+    `order`."""
     def join(i):
         if parts[0][i] is None:
             return None
         if isinstance(parts[0][i], tuple):
-            return tuple(np.concatenate([p[i][j] for p in parts])
+            return tuple(np.concatenate([p[i][j] for p in parts])[order]
                          for j in range(len(parts[0][i])))
-        return np.concatenate([p[i] for p in parts])
+        return np.concatenate([p[i] for p in parts])[order]
 
     tape = None
     if parts[0][3] is not None:
-        tape = Tape.concat([sampler.simplifier.import_tape(p[3]) for p in parts])
+        tape = Tape.concat([sampler.simplifier.import_tape(p[3]) for p in parts]).take(order)
     return join(0), join(1), join(2), tape, join(4), join(5)
 
 
@@ -357,7 +361,7 @@ def serve(conn, payload: bytes) -> None:
                 conn.send(("done", remote_bounds(sampler, body)))
                 continue
             result = tiles_mod.refine(sampler, body,
-                                      lambda area, n: conn.send(("progress", (area, n))))
+                                      lambda *progress: conn.send(("progress", progress)))
             conn.send(("done", result))
     except Exception as exc:  # sent to the parent, which raises it
         try:

@@ -356,6 +356,14 @@ class Refiner:
         return self._batch is None
 
     @property
+    def certain_evaluations(self) -> int:
+        """The region evaluations made so far plus those an unlimited budget makes whatever
+        follows: the rows left in this batch and two per box already marked for splitting
+        (a lower bound on the whole refinement's count, so a budget check can come early)."""
+        left = 0 if self._batch is None else max(len(self._batch.lo) - self._batch.pos, 0)
+        return self.stats.area_samples + left + 2 * sum(len(s[0]) for s in self._split)
+
+    @property
     def fraction(self) -> float:
         """Share of the root area already settled (leaves or dropped)."""
         return 1.0 if self.done else self.stats.done_area / max(self.stats.root_area, 1e-300)

@@ -63,14 +63,15 @@ def split(roots: tuple[np.ndarray, np.ndarray, np.ndarray], count: int,
     return tiles
 
 
-def refine(sampler, tile: Tile, report: Callable[[float, int], None] | None = None
+def refine(sampler, tile: Tile, report: Callable[[float, int, int], None] | None = None
            ) -> TileResult:
-    """Refine one tile; ``report(settled_area, region_evaluations)`` after every chunk."""
+    """Refine one tile; ``report(settled_area, region_evaluations, certain_evaluations)``
+    after every chunk (``Refiner.certain_evaluations``)."""
     ref = Refiner(sampler, roots=(tile.lo, tile.hi, tile.level), root_ids=tile.ids,
                   **tile.refiner)
     for _ in ref.steps():
         if report:
-            report(ref.stats.done_area, ref.stats.area_samples)
+            report(ref.stats.done_area, ref.stats.area_samples, ref.certain_evaluations)
     return TileResult(ref.leaves(), ref.leaf_order(), ref.stats, peak_rss(),
                       "bpy" in sys.modules)
 
@@ -93,7 +94,8 @@ def merge(results: list[TileResult]) -> tuple[Leaves, RefineStats]:
 def over_budget(evaluations: int, tiles: list[Tile],
                 results: list[TileResult] | None = None) -> bool:
     """Whether one refinement of all the tiles' roots would spend its budget: the tiles
-    evaluated more regions than it allows, or one of them spent it alone."""
+    evaluate more regions than it allows (`evaluations`: made, or certain to be made), or
+    one of them spent it alone."""
     spent = any((r.leaves.flags & BUDGET).any() for r in results or ())
     return spent or evaluations > tiles[0].refiner["max_regions"]
 

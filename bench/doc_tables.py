@@ -474,6 +474,20 @@ def jumps_md(res: dict) -> str:
                                  f"each, {_load_note(res['machine'])}.\n")
 
 
+def cli_md(res: dict) -> str:
+    """bench/bench_cli.py: the bake command at its defaults, beside Cycles' bake."""
+    head = ["material", "res", "command wall s", "regions / texel", "certified max",
+            "texels over", "budget spent", "rows on workers after it", "Cycles 1 spp s",
+            "Cycles 4×4 s", "command / Cycles 4×4"]
+    rows = [[r["material"], f"{r['resolution']}²", f"{r['wall_s']:.1f}",
+             f"{r['per_texel']:.2f}", _g(r["certified_max"]), f"{r['over']:,}",
+             "yes" if r["capped"] else "no", f"{r['pooled_rows']:,}",
+             f"{r['cycles_1x_s']:.2f}", f"{r['cycles_4x_s']:.2f}",
+             f"{r['wall_s'] / r['cycles_4x_s']:.0f}×"] for r in res["runs"]]
+    return _table(head, rows) + (f"\nTolerance 1/{round(1 / res['tolerance'])}, every core, "
+                                 f"{_load_note(res['machine'])}.\n")
+
+
 BLOCKS: dict[str, Callable[[], str]] = {
     "aa_core": lambda: aa_core_md(load("aa_core")),
     "table1": lambda: table1_md(load("table1")),
@@ -494,6 +508,7 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "levels": lambda: levels_md(load("levels")),
     "jumps": lambda: jumps_md(load("jumps")),
     "inspect": lambda: inspect_md(load("inspect")),
+    "cli": lambda: cli_md(load("cli")),
 }
 # the tables of stability_measure.py's sections that docs/stability.md shows
 STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap", 0),
@@ -502,7 +517,8 @@ STABILITY = (("disc", 0), ("disc", 1), ("singular", 0), ("singular", 1), ("wrap"
 BLOCKS.update({f"stability-{sec}-{i}": (lambda sec=sec, i=i: stability_md(sec, i))
                for sec, i in STABILITY})
 DATA_FILES = ("aa_core", "table1", "bake_vs_cycles", "noise", "tape", "demo", "lightfield",
-              "memory", "stability", "jobs", "linear", "width", "levels", "jumps", "inspect")
+              "memory", "stability", "jobs", "linear", "width", "levels", "jumps", "inspect",
+              "cli")
 
 
 def blocks(text: str) -> list[tuple[str, str]]:
