@@ -4,7 +4,10 @@ benchmark material, beside Cycles' own bake of the same material in the same run
 at N², and at 4N² for the 4 × 4 block mean). Writes OUT/cli.json (default docs/data);
 docs/benchmarks.md renders it.
 
-    python bench/bench_cli.py [--only wood:128 ...] [--tolerance 0.00390625]
+    python bench/bench_cli.py [--only wood:128 ...]
+
+A command over TIMEOUT_S is stopped and recorded as such; the JSON is written after
+every material.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from record import machine, material_args, write  # noqa: E402
 DEFAULT = tuple(f"{name}:128" for name in materials.MATERIALS)
 TOLERANCE = 1.0 / 256.0
 MAX_REGIONS = 4_000_000  # the command's default budget
+TIMEOUT_S = 600
 
 
 def command_bake(blend: Path, res: int, out: Path) -> dict:
@@ -34,7 +38,11 @@ def command_bake(blend: Path, res: int, out: Path) -> dict:
                "--resolution", str(res), "--tolerance", repr(TOLERANCE), "--out", str(out),
                "--quiet"]
     start = time.perf_counter()
-    subprocess.run(command, check=True, capture_output=True, cwd=out.parent)
+    try:
+        subprocess.run(command, check=True, capture_output=True, cwd=out.parent,
+                       timeout=TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        return {"timed_out_s": TIMEOUT_S}
     wall = time.perf_counter() - start
     stats = json.loads(next(out.glob("*.stats.json")).read_text())
     return {"wall_s": wall, "area_samples": stats["area_samples"],
@@ -60,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
                    "cycles_4x_s": four}
             print(json.dumps(run), flush=True)
             result["runs"].append(run)
-    write(out_dir / "cli.json", result)
+            write(out_dir / "cli.json", result)
     return 0
 
 
