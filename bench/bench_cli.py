@@ -28,7 +28,6 @@ from record import machine, material_args, write  # noqa: E402
 
 DEFAULT = tuple(f"{name}:128" for name in materials.MATERIALS)
 TOLERANCE = 1.0 / 256.0
-MAX_REGIONS = 4_000_000  # the command's default budget
 TIMEOUT_S = 600
 
 
@@ -49,7 +48,7 @@ def command_bake(blend: Path, res: int, out: Path) -> dict:
             "per_texel": stats["area_samples_per_texel"],
             "over": stats["pixels_over_tolerance"],
             "certified_max": stats["certified_max_error"],
-            "capped": stats["area_samples"] >= MAX_REGIONS - 1,
+            "capped": stats["detail"]["budget_leaves"] > 0,
             "pooled_rows": stats["workers"]["pooled_rows"]}
 
 
