@@ -36,10 +36,16 @@ class Node:
     input_types: dict[str, str] = field(default_factory=dict)
     output_types: dict[str, str] = field(default_factory=dict)
     label: str = ""
+    # the outputs a compiled program reads (set by compile_graph; None: all, and not JSON)
+    read_outputs: frozenset[str] | None = None
 
     def link(self, identifier: str) -> Link | None:
         value = self.inputs.get(identifier)
         return value if isinstance(value, Link) else None
+
+    def reads(self, output: str) -> bool:
+        """Whether the program reads `output`: a node function may skip the others."""
+        return self.read_outputs is None or output in self.read_outputs
 
 
 @dataclass
@@ -55,7 +61,10 @@ class Graph:
         return node
 
     def to_json(self) -> str:
-        return json.dumps(_encode(asdict(self)), indent=1, sort_keys=True)
+        data = asdict(self)
+        for nd in data["nodes"].values():
+            del nd["read_outputs"]
+        return json.dumps(_encode(data), indent=1, sort_keys=True)
 
     @classmethod
     def from_json(cls, text: str) -> Graph:

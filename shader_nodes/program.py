@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -206,12 +206,26 @@ def compile_graph(graph: ir.Graph, roots: Iterable[str] = ()) -> Program:
         state[name] = 2
         order.append(name)
 
+    roots = tuple(roots)
     for name in (*roots, graph.target.node):
         visit(name)
-    steps = [_step(graph, graph.nodes[name]) for name in order]
+    read = _read_outputs(graph, order, set(roots))
+    steps = [_step(graph, replace(graph.nodes[name], read_outputs=read.get(name)))
+             for name in order]
     target_node = graph.nodes[graph.target.node]
     target_type = target_node.output_types.get(graph.target.output, "VALUE")
     return Program(steps, graph.target, target_type, graph.material)
+
+
+def _read_outputs(graph: ir.Graph, order: list[str], roots: set[str]) -> dict:
+    """Per node of `order`, the outputs that later nodes or the target read; a root (whose
+    every output reaches the observer) is left out: it computes all."""
+    read: dict[str, set[str]] = {graph.target.node: {graph.target.output}}
+    for name in order:
+        for value in graph.nodes[name].inputs.values():
+            if isinstance(value, ir.Link):
+                read.setdefault(value.node, set()).add(value.output)
+    return {name: frozenset(outs) for name, outs in read.items() if name not in roots}
 
 
 def _step(graph: ir.Graph, node: ir.Node) -> Step:

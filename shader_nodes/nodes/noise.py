@@ -265,6 +265,8 @@ def tex_noise(ar: Any, nd: Any, inp: dict, ctx: Any) -> dict[str, Any]:
     p = _distort(ar, p, inp["Distortion"], fused)
     args = (kind, detail, roughness, lacunarity, offset, gain, normalize)
     value = noise_select(ar, p, *args)
+    if not nd.reads("Color"):  # two more fractals that nothing reads
+        return {"Fac": value}
     color = [value]
     for seed in _COLOR_SEEDS[dims]:
         off = random_offset(seed, dims, fused)

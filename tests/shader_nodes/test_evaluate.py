@@ -160,3 +160,48 @@ def test_simplifier_decides_minimum_and_folds_constants(method):
     const, _ = simp.run(ar, _ctx(ar, u, v), p1, tape.vals[1:2].repeat(2, 0))
     clo1, chi1 = ar.bounds(const)
     assert np.all(clo1 <= 0.5) and np.all(chi1 >= 0.5) and np.all(chi1 - clo1 < 1e-5)
+
+
+def _noise_graph(output: str) -> ir.Graph:
+    """UV Map -> Noise Texture -> Target (the noise's `output`)."""
+    g = ir.Graph(material="hand")
+    g.add(ir.Node("UV", "ShaderNodeUVMap", props={"uv_map": ""},
+                  output_types={"UV": "VECTOR"}))
+    inputs = {"Vector": ir.Link("UV", "UV"), "W": 0.0, "Scale": 7.0, "Detail": 3.0,
+              "Roughness": 0.5, "Lacunarity": 2.0, "Offset": 0.0, "Gain": 1.0,
+              "Distortion": 0.0}
+    g.add(ir.Node("Noise", "ShaderNodeTexNoise", props={"noise_dimensions": "2D"},
+                  inputs=inputs, input_types={"Vector": "VECTOR"},
+                  output_types={"Fac": "VALUE", "Color": "RGBA"}))
+    kind = "RGBA" if output == "Color" else "VALUE"
+    g.add(ir.Node("T", TARGET, inputs={"Value": ir.Link("Noise", output)},
+                  input_types={"Value": kind}, output_types={"Value": kind}))
+    g.target = ir.Link("T", "Value")
+    return g
+
+
+def _noise_outputs(prog, ar, lo, hi) -> tuple[dict, object]:
+    seen = {}
+    u, v = ar.inputs(lo, hi)
+    value = prog.run(ar, _ctx(ar, u, v), observe=lambda step, out, _s: seen.update(
+        {step.node.name: set(out)}))
+    return seen["Noise"], value
+
+
+def test_a_node_skips_the_outputs_nothing_reads():
+    lo = np.array([[0.1, 0.2], [0.5, 0.5]])
+    hi = np.array([[0.15, 0.3], [0.9, 0.6]])
+    ar = arithmetic("aa")
+    fac = compile_graph(_noise_graph("Fac"))
+    assert fac.steps[1].node.read_outputs == {"Fac"}
+    outs, value = _noise_outputs(fac, ar, lo, hi)
+    assert outs == {"Fac"}  # the Color's two more fractals are not evaluated
+    # an inspected node (a root) computes every output; its Fac is the same
+    every = compile_graph(_noise_graph("Fac"), roots=["Noise"])
+    outs, again = _noise_outputs(every, ar, lo, hi)
+    assert outs == {"Fac", "Color"}
+    assert np.array_equal(ar.bounds(value)[0], ar.bounds(again)[0])
+    assert np.array_equal(ar.bounds(value)[1], ar.bounds(again)[1])
+    colour = compile_graph(_noise_graph("Color"))
+    assert _noise_outputs(colour, ar, lo, hi)[0] == {"Fac", "Color"}
+    assert "read_outputs" not in _noise_graph("Fac").to_json()
