@@ -160,8 +160,13 @@ def bound_f1(c: Candidates, prm: Params, exponent) -> dict[str, Bounds]:
     dlo, dhi = c.distances(prm.metric, exponent)
     top = dhi.min(axis=0)
     possible = dlo <= top + _eps(top)
-    return {"distance": (dlo.min(axis=0), top), "color": hull_where(c.color, c.m, possible),
-            "position": hull_where(c.point, c.m, possible)}
+    return {"distance": (dlo.min(axis=0), top), **_winners(c, prm, possible)}
+
+
+def _winners(c: Candidates, prm: Params, possible: np.ndarray) -> dict[str, Bounds]:
+    """Hulls of the colour and position (those in prm.outputs) of the possible winners."""
+    get = {"color": c.color, "position": c.point}
+    return {key: hull_where(get[key], c.m, possible) for key in sorted(prm.outputs)}
 
 
 def bound_f2(c: Candidates, prm: Params, exponent) -> dict[str, Bounds]:
@@ -177,9 +182,7 @@ def bound_f2(c: Candidates, prm: Params, exponent) -> dict[str, Bounds]:
     ls = np.take_along_axis(dlo, lorder[:2], axis=0)
     first_other = np.where(k == lorder[0], ls[1], ls[0])
     possible = (dlo <= second_other + _eps(second_other)) & (first_other <= dhi + _eps(dhi))
-    return {"distance": (np.partition(dlo, 1, axis=0)[1], s[1]),
-            "color": hull_where(c.color, c.m, possible),
-            "position": hull_where(c.point, c.m, possible)}
+    return {"distance": (np.partition(dlo, 1, axis=0)[1], s[1]), **_winners(c, prm, possible)}
 
 
 def smin_step(a, b, s):
@@ -215,7 +218,8 @@ def bound_smooth(c: Candidates, prm: Params, exponent) -> dict[str, Bounds]:
     s = prm.smoothness.astype(np.float64)
     q = s / (1.0 + 3.0 * s)
     d = distance_range(c.a, c.b, *c.point(0), prm.metric, exponent)
-    col, pos = c.color(0), c.point(0)
+    get = {"color": c.color, "position": c.point}
+    blended = {key: get[key](0) for key in prm.outputs}
     for k in range(1, c.m):
         dk = distance_range(c.a, c.b, *c.point(k), prm.metric, exponent)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -224,9 +228,9 @@ def bound_smooth(c: Candidates, prm: Params, exponent) -> dict[str, Bounds]:
         active = hhi > 0
         h = (np.clip(hlo - 1e-6, 0.0, 1.0), np.where(active, np.clip(hhi + 1e-6, 0, 1), 0.0))
         d = _step_pad((smin_step(d[0], dk[0], s), smin_step(d[1], dk[1], s)), active)
-        col = _step_pad(blend_range(col, c.color(k), h, q), active)
-        pos = _step_pad(blend_range(pos, c.point(k), h, q), active)
-    return {"distance": d, "color": col, "position": pos}
+        for key, x in blended.items():
+            blended[key] = _step_pad(blend_range(x, get[key](k), h, q), active)
+    return {"distance": d, **blended}
 
 
 def bound_edge(c: Candidates) -> Bounds:

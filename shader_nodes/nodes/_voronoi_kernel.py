@@ -44,6 +44,7 @@ class Params:
     exponent: np.ndarray
     randomness: np.ndarray
     varying: np.ndarray  # range arithmetics: a setting is not constant over the region
+    outputs: frozenset[str] = frozenset({"color", "position"})  # bounded beside the distance
 
     @property
     def smooth(self) -> np.ndarray:
@@ -73,8 +74,10 @@ def _setting(ar, value, n: int) -> tuple[np.ndarray, np.ndarray]:
     return lo.astype(F32), ~(lo == hi)
 
 
-def read_params(ar, props: dict[str, Any], inp: dict[str, Any], n_batch: int) -> Params:
-    """Read the node's settings and inputs, clamped the way svm_node_tex_voronoi does."""
+def read_params(ar, props: dict[str, Any], inp: dict[str, Any], n_batch: int,
+                outputs: frozenset[str] = Params.outputs) -> Params:
+    """Read the node's settings and inputs, clamped the way svm_node_tex_voronoi does;
+    `outputs`: which of "color" and "position" the range arithmetics bound."""
     vals, varying = {}, np.zeros(n_batch, bool)
     for key in ("Detail", "Roughness", "Lacunarity", "Smoothness", "Exponent", "Randomness"):
         vals[key], var = _setting(ar, inp[key], n_batch)
@@ -91,6 +94,7 @@ def read_params(ar, props: dict[str, Any], inp: dict[str, Any], n_batch: int) ->
         exponent=vals["Exponent"],
         randomness=np.clip(vals["Randomness"], F32(0), F32(1)),
         varying=varying,
+        outputs=outputs,
     )
 
 

@@ -128,20 +128,31 @@ def fractal_fx(ar, coords, prm: Params, n_batch: int, ctx):
             out = _octave(ar, _octave_coords(ar, coords, factor), prm, n_batch)
             wf = w.astype(np.float64)
             dist = dist + out["distance"] * wf
-            color = [c + o * wf for c, o in zip(color, out["color"], strict=True)]
-            # Lacunarity 0: an octave scale of 0, Position / 0 is not finite in Cycles
-            lost = (factor == 0) & (w != 0)
-            inv = 1.0 / np.where(lost, 1.0, factor.astype(np.float64))
-            for k, p in enumerate(_position4(prm.n, out["position"])):
-                if p is not None:
-                    prev = pos[k] if pos[k] is not None else ar.const(0.0, n_batch)
-                    pos[k] = _non_finite_where(ar, lost, prev + (p * inv - prev) * wf, ctx)
+            if "color" in prm.outputs:
+                color = [c + o * wf for c, o in zip(color, out["color"], strict=True)]
+            if "position" in prm.outputs:
+                pos = _lerp_position(ar, pos, out["position"], prm.n, factor, w, ctx)
             total = total + wf
         factor = factor * prm.lacunarity
     if prm.normalize:
         dist = dist / (total * prm.max_distance().astype(np.float64))
         color = [c / total for c in color]
     return dist, color, pos
+
+
+def _lerp_position(ar, pos: list, octave: list, n: int, factor: np.ndarray, w: np.ndarray,
+                   ctx) -> list:
+    """Position (x, y, z, w) lerped towards one octave's point over its frequency."""
+    wf = w.astype(np.float64)
+    # Lacunarity 0: an octave scale of 0, Position / 0 is not finite in Cycles
+    lost = (factor == 0) & (w != 0)
+    inv = 1.0 / np.where(lost, 1.0, factor.astype(np.float64))
+    out = list(pos)
+    for k, p in enumerate(_position4(n, octave)):
+        if p is not None:
+            prev = pos[k] if pos[k] is not None else ar.const(0.0, len(wf))
+            out[k] = _non_finite_where(ar, lost, prev + (p * inv - prev) * wf, ctx)
+    return out
 
 
 def fractal_distance_to_edge(ar, coords, prm: Params, n_batch: int):
@@ -176,7 +187,9 @@ def voronoi_texture(ar, node, inp: dict[str, Any], ctx) -> dict[str, Any]:
     """Voronoi Texture: Distance, Color, Position, W (F1, F2, Smooth F1), Distance (Distance
     to Edge) or Radius (N-Sphere Radius); the other outputs are 0, as in Cycles."""
     n_batch = _batch_size(ar, inp)
-    prm = read_params(ar, node.props, inp, n_batch)
+    reads = {"color": ("Color",), "position": ("Position", "W")}
+    prm = read_params(ar, node.props, inp, n_batch, frozenset(
+        key for key, outputs in reads.items() if any(map(node.reads, outputs))))
     coords = _scaled_coords(ar, inp, prm)
     zero = ar.const(0.0, n_batch)
     out = {"Distance": zero, "Color": (zero, zero, zero), "Position": (zero, zero, zero),

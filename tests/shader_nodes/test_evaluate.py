@@ -162,46 +162,74 @@ def test_simplifier_decides_minimum_and_folds_constants(method):
     assert np.all(clo1 <= 0.5) and np.all(chi1 >= 0.5) and np.all(chi1 - clo1 < 1e-5)
 
 
-def _noise_graph(output: str) -> ir.Graph:
-    """UV Map -> Noise Texture -> Target (the noise's `output`)."""
+_TEXTURES = {
+    "noise": ("ShaderNodeTexNoise", {"noise_dimensions": "2D"},
+              {"Detail": 3.0, "Offset": 0.0, "Gain": 1.0, "Distortion": 0.0},
+              {"Fac": "VALUE", "Color": "RGBA"}),
+    "voronoi": ("ShaderNodeTexVoronoi", {"voronoi_dimensions": "2D", "feature": "F1"},
+                {"Detail": 2.0, "Smoothness": 1.0, "Exponent": 0.5, "Randomness": 1.0},
+                {"Distance": "VALUE", "Color": "RGBA", "Position": "VECTOR", "W": "VALUE"}),
+}
+
+
+def _texture_graph(texture: str, output: str) -> ir.Graph:
+    """UV Map -> a Noise or Voronoi Texture ("Tex") -> Target (its `output`)."""
+    kind, props, inputs, outputs = _TEXTURES[texture]
     g = ir.Graph(material="hand")
     g.add(ir.Node("UV", "ShaderNodeUVMap", props={"uv_map": ""},
                   output_types={"UV": "VECTOR"}))
-    inputs = {"Vector": ir.Link("UV", "UV"), "W": 0.0, "Scale": 7.0, "Detail": 3.0,
-              "Roughness": 0.5, "Lacunarity": 2.0, "Offset": 0.0, "Gain": 1.0,
-              "Distortion": 0.0}
-    g.add(ir.Node("Noise", "ShaderNodeTexNoise", props={"noise_dimensions": "2D"},
-                  inputs=inputs, input_types={"Vector": "VECTOR"},
-                  output_types={"Fac": "VALUE", "Color": "RGBA"}))
-    kind = "RGBA" if output == "Color" else "VALUE"
-    g.add(ir.Node("T", TARGET, inputs={"Value": ir.Link("Noise", output)},
-                  input_types={"Value": kind}, output_types={"Value": kind}))
+    inputs = {"Vector": ir.Link("UV", "UV"), "W": 0.0, "Scale": 7.0, "Roughness": 0.5,
+              "Lacunarity": 2.0, **inputs}
+    g.add(ir.Node("Tex", kind, props=props, inputs=inputs, input_types={"Vector": "VECTOR"},
+                  output_types=outputs))
+    g.add(ir.Node("T", TARGET, inputs={"Value": ir.Link("Tex", output)},
+                  input_types={"Value": outputs[output]},
+                  output_types={"Value": outputs[output]}))
     g.target = ir.Link("T", "Value")
     return g
 
 
-def _noise_outputs(prog, ar, lo, hi) -> tuple[dict, object]:
+def _texture_outputs(prog, ar, lo, hi) -> tuple[dict, object]:
+    """The texture node's outputs {name: bounds} and the target's value."""
     seen = {}
+
+    def observe(step, out, _seconds):
+        if step.node.name == "Tex":
+            seen.update({k: [ar.bounds(x) for x in (v if isinstance(v, tuple) else (v,))]
+                         for k, v in out.items()})
+
     u, v = ar.inputs(lo, hi)
-    value = prog.run(ar, _ctx(ar, u, v), observe=lambda step, out, _s: seen.update(
-        {step.node.name: set(out)}))
-    return seen["Noise"], value
+    return seen, prog.run(ar, _ctx(ar, u, v), observe=observe)
 
 
 def test_a_node_skips_the_outputs_nothing_reads():
     lo = np.array([[0.1, 0.2], [0.5, 0.5]])
     hi = np.array([[0.15, 0.3], [0.9, 0.6]])
     ar = arithmetic("aa")
-    fac = compile_graph(_noise_graph("Fac"))
+    fac = compile_graph(_texture_graph("noise", "Fac"))
     assert fac.steps[1].node.read_outputs == {"Fac"}
-    outs, value = _noise_outputs(fac, ar, lo, hi)
-    assert outs == {"Fac"}  # the Color's two more fractals are not evaluated
+    outs, value = _texture_outputs(fac, ar, lo, hi)
+    assert set(outs) == {"Fac"}  # the Color's two more fractals are not evaluated
     # an inspected node (a root) computes every output; its Fac is the same
-    every = compile_graph(_noise_graph("Fac"), roots=["Noise"])
-    outs, again = _noise_outputs(every, ar, lo, hi)
-    assert outs == {"Fac", "Color"}
-    assert np.array_equal(ar.bounds(value)[0], ar.bounds(again)[0])
-    assert np.array_equal(ar.bounds(value)[1], ar.bounds(again)[1])
-    colour = compile_graph(_noise_graph("Color"))
-    assert _noise_outputs(colour, ar, lo, hi)[0] == {"Fac", "Color"}
-    assert "read_outputs" not in _noise_graph("Fac").to_json()
+    every = compile_graph(_texture_graph("noise", "Fac"), roots=["Tex"])
+    outs, again = _texture_outputs(every, ar, lo, hi)
+    assert set(outs) == {"Fac", "Color"}
+    assert np.array_equal(ar.bounds(value), ar.bounds(again))
+    colour = compile_graph(_texture_graph("noise", "Color"))
+    assert set(_texture_outputs(colour, ar, lo, hi)[0]) == {"Fac", "Color"}
+    assert "read_outputs" not in _texture_graph("noise", "Fac").to_json()
+
+
+def test_voronoi_bounds_only_the_outputs_read():
+    lo = np.array([[0.1, 0.2], [0.5, 0.5]])
+    hi = np.array([[0.15, 0.3], [0.9, 0.6]])
+    ar = arithmetic("aa")
+    every, _ = _texture_outputs(compile_graph(_texture_graph("voronoi", "Distance"),
+                                              roots=["Tex"]), ar, lo, hi)
+    assert all(np.isfinite(b).all() and (b[1] > b[0]).any() for b in every["Color"])
+    for output, kept in (("Distance", ()), ("Color", ("Color",)), ("W", ("Position", "W"))):
+        outs, _ = _texture_outputs(compile_graph(_texture_graph("voronoi", output)), ar, lo, hi)
+        for name in ("Distance", *kept):  # what is read is what the whole node gives
+            assert np.array_equal(outs[name], every[name]), (output, name)
+        for name in {"Color", "Position"} - set(kept):  # the rest is not bounded (left 0)
+            assert not np.any(outs[name]), (output, name)
