@@ -230,6 +230,10 @@ def vs_cycles_summary(res: dict) -> str:
     if capped:
         text += (" Stopped at their time budget's region cap, so not certified within the "
                  "tolerance: " + ", ".join(capped) + ".")
+    for rerun in res.get("reruns", ()):
+        sizes = ", ".join(f"{n}²" for n in rerun["resolutions"])
+        text += (f" The {sizes} rows of {', '.join(rerun['materials'])} are from "
+                 f"`{rerun['command']}`.")
     return text + "\n"
 
 
