@@ -155,7 +155,7 @@ class BakeJob(SlicedJob):
             self._pool = ClusterTiles(self.settings.scheduler, sampler.worker_parts())
             self.jobs = max(2, self._pool.workers)
         self._worker_peak = 0
-        self._evaluate, self._pooled_rows = evaluate_bounds, 0
+        self._pooled: PooledBounds | None = None  # once the budget binds (`_go_serial`)
         self._begin()
 
     # stages -----------------------------------------------------------------------
@@ -234,7 +234,8 @@ class BakeJob(SlicedJob):
                         max_depth_reached=int(leaves.level.max()) if len(leaves) else 0)
         self._close_pool()
         extra["workers"] = {"jobs": resolve_jobs(s.jobs), "tiled": self.jobs > 1,
-                            "pooled_rows": self._pooled_rows, "scheduler": s.scheduler,
+                            "pooled_rows": self._pooled.rows if self._pooled else 0,
+                            "scheduler": s.scheduler,
                             "worker_peak_rss": self._worker_peak}
         return leaves, texels
 
@@ -315,7 +316,8 @@ class BakeJob(SlicedJob):
             done = yield from self._tiled(kw, roots, start, end, what)
             if done is not None:
                 return done
-        ref = Refiner(self.sampler, roots=roots, evaluate=self._evaluate, **kw)
+        ref = Refiner(self.sampler, roots=roots, evaluate=self._pooled or evaluate_bounds,
+                      **kw)
         yield from self._drive(ref, start, end, what)
         return ref.leaves(), ref.stats
 
@@ -359,7 +361,7 @@ class BakeJob(SlicedJob):
         self._stop_shared()
         self._close_pool()
         if not cluster:
-            self._evaluate = PooledBounds(self._workers(self.sampler.worker_parts))
+            self._pooled = PooledBounds(self._workers(self.sampler.worker_parts))
         self.jobs = 1
 
     def _stop_shared(self) -> None:
@@ -368,8 +370,6 @@ class BakeJob(SlicedJob):
 
     def _close_pool(self) -> None:
         """Done with the pool: closed if it is this job's own, left running if shared."""
-        self._pooled_rows += getattr(self._evaluate, "rows", 0)
-        self._evaluate = evaluate_bounds
         if self._pool is not None:
             self._worker_peak = max(self._worker_peak, self._pool.peak_rss)
             if self._shared is None or isinstance(self._pool, ClusterTiles):

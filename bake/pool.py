@@ -203,6 +203,12 @@ def spawn_worker(entry: str, payload: bytes) -> tuple[Any, Any]:
     return proc, mine
 
 
+def call_message(function: str, *args: Any) -> bytes:
+    """A call of `function` ("module.path:name" under the package) on `args` (plain data),
+    pickled once for `BackgroundCall.submit`: its hash tells calls apart."""
+    return pickle.dumps((function, args), pickle.HIGHEST_PROTOCOL)
+
+
 class BackgroundCall:
     """One worker process that runs a core function on request while the caller (the UI)
     goes on: `submit`, then `poll` until it says done; a new `submit` while busy waits
@@ -212,9 +218,9 @@ class BackgroundCall:
         self._proc, self._conn = spawn_worker("serve_calls", b"")
         self.busy = False
 
-    def submit(self, function: str, *args: Any) -> None:
-        """Run `function` ("module.path:name" under the package) on `args` (plain data)."""
-        self._conn.send((function, args))
+    def submit(self, message: bytes) -> None:
+        """Run the call `message` (`call_message`); the worker unpickles it as it arrives."""
+        self._conn.send_bytes(message)
         self.busy = True
 
     def poll(self) -> tuple[bool, Any]:

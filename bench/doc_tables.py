@@ -483,20 +483,22 @@ def cli_md(res: dict) -> str:
     head = ["material", "res", "command wall s", "regions / texel", "certified max",
             "texels over", "budget spent", "rows on workers after it", "Cycles 1 spp s",
             "Cycles 4×4 s", "command / Cycles 4×4"]
-    rows = []
-    for r in res["runs"]:
-        cycles = [f"{r['cycles_1x_s']:.2f}", f"{r['cycles_4x_s']:.2f}"]
-        if "timed_out_s" in r:
-            rows.append([r["material"], f"{r['resolution']}²", f"> {r['timed_out_s']} (stopped)",
-                         "–", "–", "–", "–", "–", *cycles,
-                         f"> {r['timed_out_s'] / r['cycles_4x_s']:.0f}×"])
-            continue
-        rows.append([r["material"], f"{r['resolution']}²", f"{r['wall_s']:.1f}",
-                     f"{r['per_texel']:.2f}", _g(r["certified_max"]), f"{r['over']:,}",
-                     "yes" if r["capped"] else "no", f"{r['pooled_rows']:,}", *cycles,
-                     f"{r['wall_s'] / r['cycles_4x_s']:.0f}×"])
+    rows = [_cli_row(r) for r in res["runs"]]
     return _table(head, rows) + (f"\nTolerance 1/{round(1 / res['tolerance'])}, every core, "
                                  f"{_load_note(res['machine'])}.\n")
+
+
+def _cli_row(r: dict) -> list[str]:
+    """One material's row; a command stopped at the timeout has its bound as its time."""
+    stopped = "timed_out_s" in r
+    wall = r["timed_out_s"] if stopped else r["wall_s"]
+    bake = (["–"] * 5 if stopped else
+            [f"{r['per_texel']:.2f}", _g(r["certified_max"]), f"{r['over']:,}",
+             "yes" if r["capped"] else "no", f"{r['pooled_rows']:,}"])
+    return [r["material"], f"{r['resolution']}²",
+            f"> {wall} (stopped)" if stopped else f"{wall:.1f}", *bake,
+            f"{r['cycles_1x_s']:.2f}", f"{r['cycles_4x_s']:.2f}",
+            f"{'> ' if stopped else ''}{wall / r['cycles_4x_s']:.0f}×"]
 
 
 BLOCKS: dict[str, Callable[[], str]] = {

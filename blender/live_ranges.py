@@ -6,14 +6,13 @@ milliseconds) happens here, the evaluation in the worker."""
 from __future__ import annotations
 
 import hashlib
-import pickle
 import time
 from dataclasses import dataclass
 from typing import Any
 
 import bpy
 
-from ..bake.pool import BackgroundCall, WorkerError
+from ..bake.pool import BackgroundCall, WorkerError, call_message
 from ..shader_nodes.errors import BakeInputError
 from ..shader_nodes.inspection import Inspection
 from .node_ranges import inspection_parts
@@ -112,12 +111,13 @@ def _start() -> None:
     parts = inspection_parts(obj, material, width_target(bpy.context.scene))
     # everything the worker is sent (graph, image pixels, mesh arrays, UVs): a mesh or UV
     # edit counts as a change too; pickling is binary, no per-pixel text
-    fingerprint = hashlib.blake2b(pickle.dumps(parts, pickle.HIGHEST_PROTOCOL)).hexdigest()
+    message = call_message(FUNCTION, *parts)
+    fingerprint = hashlib.blake2b(message).hexdigest()
     if (obj.name, material.name) == STATE.key and fingerprint == STATE.fingerprint:
         return
     if STATE.worker is None or not STATE.worker.alive:
         STATE.worker = BackgroundCall()
-    STATE.worker.submit(FUNCTION, *parts)
+    STATE.worker.submit(message)
     STATE.running = ((obj.name, material.name), fingerprint)
     STATE.status = "Inspecting…"
     _redraw()

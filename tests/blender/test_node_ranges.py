@@ -17,7 +17,7 @@ import pytest
 
 import affine_bake
 from affine_bake import api
-from affine_bake.bake.pool import BackgroundCall
+from affine_bake.bake.pool import BackgroundCall, call_message
 from affine_bake.blender import live_ranges, node_ranges, preview
 from affine_bake.tests.support import oracle
 
@@ -197,7 +197,7 @@ def test_the_background_worker_gives_the_same_report(scene):
     here = node_ranges.inspect_material(obj, mat)
     worker = BackgroundCall()
     try:
-        worker.submit(live_ranges.FUNCTION, *parts)
+        worker.submit(call_message(live_ranges.FUNCTION, *parts))
         deadline = time.monotonic() + 120
         done, there = False, None
         while not done and time.monotonic() < deadline:
