@@ -51,18 +51,32 @@ def _safe_div(ar, a: Vec, b: Vec) -> Vec:
     return tuple(ar.safe_divide(x, y) for x, y in zip(a, b, strict=True))
 
 
-def mapping_vector(ar, kind: str, v: Vec, loc: Vec, rot: Vec, scale: Vec) -> Vec:
-    """Cycles svm_mapping for the four mapping types."""
-    mat = euler_to_matrix(ar, rot)
+def mapping_vector(ar, kind: str, v: Vec, loc: Vec, rot: Vec | None, scale: Vec) -> Vec:
+    """Cycles svm_mapping for the four mapping types; `rot` None: no rotation."""
+    mat = None if rot is None else euler_to_matrix(ar, rot)
+
+    def turn(x: Vec) -> Vec:
+        return x if mat is None else transform_direction(mat, x)
+
     if kind == "POINT":
-        return _add(transform_direction(mat, _mul(v, scale)), loc)
+        return _add(turn(_mul(v, scale)), loc)
     if kind == "TEXTURE":
-        return _safe_div(ar, transform_direction_transposed(mat, _sub(v, loc)), scale)
+        back = _sub(v, loc) if mat is None else transform_direction_transposed(mat, _sub(v, loc))
+        return _safe_div(ar, back, scale)
     if kind == "VECTOR":
-        return transform_direction(mat, _mul(v, scale))
+        return turn(_mul(v, scale))
     if kind == "NORMAL":
-        return ar.normalize(transform_direction(mat, _safe_div(ar, v, scale)))
+        return ar.normalize(turn(_safe_div(ar, v, scale)))
     raise UnsupportedOptionError(f"Mapping type {kind!r} is not supported")
+
+
+def _unrotated(ar, node) -> bool:
+    """A range evaluation of a Mapping whose Rotation is an unlinked zero: Cycles' matrix
+    of zero angles is exactly the identity, so over finite inputs the rotation changes
+    nothing (point evaluation keeps it: 0 · inf is NaN in Cycles)."""
+    rot = node.inputs.get("Rotation")
+    return ar.name != "point" and node.link("Rotation") is None and rot is not None \
+        and not any(rot)
 
 
 @node("ShaderNodeMapping")
@@ -78,7 +92,8 @@ def mapping(ar, node, inp, ctx) -> dict[str, Any]:
         loc = loc if loc is not None else v  # unused; these types have no Location socket
     if kind == "NORMAL":
         scale = scale if scale is not None else v
-    return {"Vector": mapping_vector(ar, kind, v, loc, rot, scale)}
+    return {"Vector": mapping_vector(ar, kind, v, loc, None if _unrotated(ar, node) else rot,
+                                     scale)}
 
 
 def rotate_around_axis(ar, p: Vec, axis: Vec, angle) -> Vec:

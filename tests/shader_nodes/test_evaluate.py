@@ -233,3 +233,40 @@ def test_voronoi_bounds_only_the_outputs_read():
             assert np.array_equal(outs[name], every[name]), (output, name)
         for name in {"Color", "Position"} - set(kept):  # the rest is not bounded (left 0)
             assert not np.any(outs[name]), (output, name)
+
+
+@pytest.mark.parametrize("kind", ["POINT", "TEXTURE", "VECTOR", "NORMAL"])
+def test_an_unrotated_mapping_is_no_rotation_in_ranges(kind):
+    """Zero angles are Cycles' identity matrix: over boxes the Mapping is then its scale
+    and location alone (no cos/sin halos), and still contains the point values."""
+    from affine_bake.shader_nodes.nodes import vector
+    from affine_bake.shader_nodes.values import constant
+
+    lo = np.array([[0.1, 0.2], [0.5, 0.5], [0.7, 0.05]])
+    hi = lo + np.array([[0.05, 0.1], [0.3, 0.1], [1e-4, 1e-4]])
+    loc, scale = [0.31, -0.17, 0.2], [2.0, 1.0, 0.5]
+    nd = ir.Node("M", "ShaderNodeMapping", props={"vector_type": kind},
+                 inputs={"Vector": None, "Location": loc, "Rotation": [0.0, 0.0, 0.0],
+                         "Scale": scale})
+
+    def run(ar, a, b, rotation):
+        u, v = ar.inputs(a, b)
+        n = len(a)
+        inp = {"Vector": (u, v, u * 0.5 + 0.25), "Location": constant(ar, loc, "VECTOR", n),
+               "Rotation": constant(ar, rotation, "VECTOR", n),
+               "Scale": constant(ar, scale, "VECTOR", n)}
+        return vector.mapping(ar, nd, inp, None)["Vector"]
+
+    ar, pt = arithmetic("aa"), arithmetic("point")
+    boxes = run(ar, lo, hi, [0.0, 0.0, 0.0])
+    u, v = ar.inputs(lo, hi)
+    direct = vector.mapping_vector(ar, kind, (u, v, u * 0.5 + 0.25), constant(ar, loc, "VECTOR", 3),
+                                   None, constant(ar, scale, "VECTOR", 3))
+    for got, want in zip(boxes, direct, strict=True):
+        assert np.array_equal(ar.bounds(got), ar.bounds(want))
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        p = lo + rng.uniform(0, 1, lo.shape) * (hi - lo)
+        for got, x in zip(boxes, run(pt, p, p, [0.0, 0.0, 0.0]), strict=True):
+            blo, bhi = ar.bounds(got)
+            assert np.all((blo <= x) & (x <= bhi))
