@@ -185,7 +185,8 @@ def _batch_size(ar, inp) -> int:
 @node("ShaderNodeTexVoronoi")
 def voronoi_texture(ar, node, inp: dict[str, Any], ctx) -> dict[str, Any]:
     """Voronoi Texture: Distance, Color, Position, W (F1, F2, Smooth F1), Distance (Distance
-    to Edge) or Radius (N-Sphere Radius); the other outputs are 0, as in Cycles."""
+    to Edge) or Radius (N-Sphere Radius); the other outputs are 0, as in Cycles, and so
+    are Color and Position/W where nothing reads them (`Node.reads`)."""
     n_batch = _batch_size(ar, inp)
     reads = {"color": ("Color",), "position": ("Position", "W")}
     prm = read_params(ar, node.props, inp, n_batch, frozenset(
