@@ -126,6 +126,10 @@ class Candidates:
         c = self._gather(self.win.colors, k)
         return c, c
 
+    def output(self, key: str, k: int) -> Bounds:
+        """Candidate k's "color" or "position" (its point)."""
+        return self.color(k) if key == "color" else self.point(k)
+
     def distances(self, metric: str, exponent) -> Bounds:
         """(m, B) intervals of every candidate's distance over its box."""
         out = [distance_range(self.a, self.b, *self.point(k), metric, exponent)
@@ -165,8 +169,8 @@ def bound_f1(c: Candidates, prm: Params, exponent) -> dict[str, Bounds]:
 
 def _winners(c: Candidates, prm: Params, possible: np.ndarray) -> dict[str, Bounds]:
     """Hulls of the colour and position (those in prm.outputs) of the possible winners."""
-    get = {"color": c.color, "position": c.point}
-    return {key: hull_where(get[key], c.m, possible) for key in sorted(prm.outputs)}
+    return {key: hull_where(lambda k, key=key: c.output(key, k), c.m, possible)
+            for key in sorted(prm.outputs)}
 
 
 def bound_f2(c: Candidates, prm: Params, exponent) -> dict[str, Bounds]:
@@ -218,8 +222,7 @@ def bound_smooth(c: Candidates, prm: Params, exponent) -> dict[str, Bounds]:
     s = prm.smoothness.astype(np.float64)
     q = s / (1.0 + 3.0 * s)
     d = distance_range(c.a, c.b, *c.point(0), prm.metric, exponent)
-    get = {"color": c.color, "position": c.point}
-    blended = {key: get[key](0) for key in prm.outputs}
+    blended = {key: c.output(key, 0) for key in prm.outputs}
     for k in range(1, c.m):
         dk = distance_range(c.a, c.b, *c.point(k), prm.metric, exponent)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -229,7 +232,7 @@ def bound_smooth(c: Candidates, prm: Params, exponent) -> dict[str, Bounds]:
         h = (np.clip(hlo - 1e-6, 0.0, 1.0), np.where(active, np.clip(hhi + 1e-6, 0, 1), 0.0))
         d = _step_pad((smin_step(d[0], dk[0], s), smin_step(d[1], dk[1], s)), active)
         for key, x in blended.items():
-            blended[key] = _step_pad(blend_range(x, get[key](k), h, q), active)
+            blended[key] = _step_pad(blend_range(x, c.output(key, k), h, q), active)
     return {"distance": d, **blended}
 
 
