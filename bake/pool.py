@@ -25,7 +25,7 @@ import sys
 import threading
 import traceback
 import types
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from multiprocessing.connection import wait
 from pathlib import Path
@@ -125,9 +125,12 @@ class WorkerPool:
                    sum(c for _, _, c in shown.values()))
         return results
 
-    def call(self, kind: str, requests: list) -> list:
+    def call(self, kind: str, requests: list, here: Callable[[Any], Any] | None = None
+             ) -> list:
         """Each request on an idle worker (``serve``'s `kind`), waiting for all: the
-        results in request order. WorkerError when a worker fails."""
+        results in request order. With `here`, this process takes the next request itself
+        (``here(request)``) whenever every worker is busy. WorkerError when a worker
+        fails."""
         todo = list(enumerate(requests))[::-1]
         busy: dict[int, int] = {}  # worker -> request
         results: list = [None] * len(requests)
@@ -137,6 +140,9 @@ class WorkerPool:
                     break
                 busy[w], body = todo.pop()
                 self._send(w, kind, body)
+            if here is not None and todo and len(busy) == len(self._ready) > 0:
+                i, body = todo.pop()
+                results[i] = here(body)
             for w in self._wait():
                 answer, _, body = self._receive(w, None)
                 if answer == "ready":
@@ -346,14 +352,12 @@ class SharedWorkers:
 
 # the worker side ------------------------------------------------------------------------
 def serve(conn, payload: bytes) -> None:
-    """A worker's life: rebuild the sampler, then refine the tiles it is sent (rebuilding
-    the sampler when another is loaded) until its connection closes; an error is sent back
-    and ends the worker."""
+    """A worker's life: rebuild the sampler, then refine the tiles or evaluate the chunks it
+    is sent (rebuilding the sampler when another is loaded) until its connection closes; an
+    error is sent back and ends the worker."""
     _worker_setup()
-    from ..shader_nodes.sampler import Sampler
-
     try:
-        sampler = Sampler.from_worker_parts(pickle.loads(payload))
+        sampler = _rebuild(payload)
         conn.send(("ready", None))
         while True:
             try:
@@ -361,10 +365,13 @@ def serve(conn, payload: bytes) -> None:
             except (EOFError, OSError):
                 return
             if kind == "load":
-                sampler = Sampler.from_worker_parts(pickle.loads(body))
+                sampler = _rebuild(body)
                 continue
             if kind == "bounds":
                 conn.send(("done", remote_bounds(sampler, body)))
+                continue
+            if kind == "pairs":  # a light field's chunk (lightfield.sampler4d.shared_pairs)
+                conn.send(("done", sampler.evaluate_chunk(*body)))
                 continue
             result = tiles_mod.refine(sampler, body,
                                       lambda *progress: conn.send(("progress", progress)))
@@ -374,6 +381,13 @@ def serve(conn, payload: bytes) -> None:
             conn.send(("error", (_picklable(exc), traceback.format_exc())))
         except (OSError, EOFError):
             pass
+
+
+def _rebuild(payload: bytes):
+    """The sampler that `worker_parts` pickled: its class (parts[0]) rebuilds it (a texture
+    `shader_nodes.sampler.Sampler` or a `lightfield.sampler4d.LightFieldSampler`)."""
+    parts = pickle.loads(payload)
+    return parts[0].from_worker_parts(parts)
 
 
 def serve_calls(conn, _payload: bytes) -> None:

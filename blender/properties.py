@@ -80,8 +80,9 @@ class AffineBakeSettings(bpy.types.PropertyGroup):
     )
     mc_samples: IntProperty(name="Samples", default=16, min=1, max=4096)
     jobs: IntProperty(name="Processes", default=0, min=0, max=256,
-                      description="Worker processes refining tiles of the bake in parallel "
-                                  "(0: one per core, 1: in Blender's own process)")
+                      description="Worker processes refining a bake in parallel (a texture's "
+                                  "tiles, a light field's boxes; 0: one per core, 1: in "
+                                  "Blender's own process)")
     margin: IntProperty(name="Margin", default=16, min=0, max=256, subtype="PIXEL")
     output_dir: StringProperty(name="Output", subtype="DIR_PATH", default="//affine_bake/")
     pack_images: BoolProperty(name="Pack Images", default=False,

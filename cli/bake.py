@@ -31,9 +31,7 @@ def add_parser(sub) -> None:
     bake.add_argument("--max-regions", type=int, default=4_000_000,
                       help="region evaluations per map before refinement stops")
     bake.add_argument("--margin", type=int, default=16)
-    bake.add_argument("--jobs", type=int, default=0,
-                      help="worker processes refining tiles in parallel (default 0: one per "
-                           "core; 1: in this process)")
+    add_jobs_argument(bake, "refining tiles")
     bake.add_argument("--scheduler", metavar="ADDRESS",
                       help="refine tiles on the Dask cluster of this scheduler (e.g. "
                            "tcp://10.0.0.5:8786; needs `pip install distributed`)")
@@ -59,6 +57,13 @@ def add_parser(sub) -> None:
                       help="also render EEVEE (baked) beside Cycles (procedural) with PSNR")
     bake.add_argument("--quiet", action="store_true", help="no progress bar")
     bake.set_defaults(run=run)
+
+
+def add_jobs_argument(parser, what: str) -> None:
+    """--jobs, the worker processes of a bake (the `bake` and `lightfield` commands)."""
+    parser.add_argument("--jobs", type=int, default=0,
+                        help=f"worker processes {what} in parallel (default 0: one per "
+                             "core; 1: in this process)")
 
 
 def parse_resolution(text: str) -> int | str:

@@ -10,7 +10,7 @@ from pathlib import Path
 from ..aa_core import BAKE_METHODS
 from ..jobs.lightfield import LIGHTING_NOTE, LightFieldJob, LightFieldRequest, parse_grid
 from ..shader_nodes.errors import BakeInputError
-from .bake import checked, parse_resolution
+from .bake import add_jobs_argument, checked, parse_resolution
 from .errors import EXIT_FAILURE, EXIT_OK, BadInput
 from .terminal import open_blend_safely, run_in_terminal
 
@@ -30,6 +30,7 @@ def add_parser(sub) -> None:
     lf.add_argument("--tolerance", type=float, default=1e-3)
     lf.add_argument("--method", choices=BAKE_METHODS, default="aa",
                     help="aa, raa, ia: certified bounds; mc: point samples at texel centres")
+    add_jobs_argument(lf, "evaluating the refinement's boxes")
     lf.add_argument("--material", help="material to bake (default: the active one)")
     lf.add_argument("--uv-map", help="UV map of the textures (default: the active one)")
     lf.add_argument("--name", default="lightfield", help="file-name stem (default lightfield)")
@@ -65,7 +66,7 @@ def request_from_args(args: argparse.Namespace) -> LightFieldRequest:
         resolution=parse_resolution(args.resolution), tolerance=args.tolerance,
         method=args.method, views=not args.texture_only, texture=not args.views_only,
         overwrite=args.overwrite, name=args.name, material=args.material,
-        uv_map=args.uv_map, half=args.half))
+        uv_map=args.uv_map, half=args.half, jobs=args.jobs))
 
 
 def run(args: argparse.Namespace, blend_already_open: bool = False) -> int:

@@ -24,12 +24,16 @@ import shutil
 import time
 import warnings
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 from ..bake import SlicedJob
+from ..bake.pool import WorkerPool, resolve_jobs
+from ..lightfield.sampler4d import shared_pairs
 from ..shader_nodes.errors import BakeInputError, UnsupportedVersionError
 from .base import JobOutcome, check_out_folder, refuse_existing
 from .request import Request, scene_fields
+from .scene import available_memory, workers_that_fit
 
 AUTO_CAP, AUTO_FLOOR = 256, 16   # auto resolution: texture size per view in [16, 256]
 MAX_CAMS = 64                    # per grid axis
@@ -106,6 +110,9 @@ class LightFieldJob(SlicedJob):
         self.sampler = self._sampler()
         self.out_dir = Path(r.out_dir).resolve()
         self._check_out_dir()
+        self.jobs = workers_that_fit(resolve_jobs(r.jobs), 0, available_memory())
+        self._pool: WorkerPool | None = None
+        self.worker_pids: list[int] = []  # every worker process this job started
         self._begin()
 
     @classmethod
@@ -202,7 +209,34 @@ class LightFieldJob(SlicedJob):
             self.message = f"{label} {frac:.0%}"
             yield
 
+    def _pairs(self):
+        """The refinement's box evaluation: its chunks shared by this process and `jobs` − 1
+        worker processes (started by the first batch of several chunks) when `jobs` > 1,
+        else None (here alone)."""
+        if self.jobs < 2:
+            return None
+
+        def call(chunks: list) -> list:
+            if self._pool is None:
+                self._pool = WorkerPool(self.sampler.worker_parts(), self.jobs - 1)
+                self.worker_pids += self._pool.pids
+            return self._pool.call("pairs", chunks,
+                                   here=lambda chunk: self.sampler.evaluate_chunk(*chunk))
+
+        return partial(shared_pairs, self.sampler, call)
+
+    def _close_pool(self) -> None:
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
+
     def _work(self):
+        try:
+            return (yield from self._light_field())
+        finally:
+            self._close_pool()
+
+    def _light_field(self):
         from ..lightfield import refine4d
 
         r, s = self.request, self.sampler
@@ -216,7 +250,7 @@ class LightFieldJob(SlicedJob):
                                         "sampling views")
         else:
             kw = dict(tolerance=r.tolerance, method=r.method,
-                      max_area_samples=r.max_area_samples)
+                      max_area_samples=r.max_area_samples, evaluate=self._pairs())
             if r.resolution == "auto":
                 first = int(AUTO_CAP)
                 leaves = yield from self._stage(refine4d.refine_steps(s, first, **kw),
@@ -232,6 +266,7 @@ class LightFieldJob(SlicedJob):
                 res = int(r.resolution)
                 leaves = yield from self._stage(refine4d.refine_steps(s, res, **kw),
                                                 0.0, 0.6, "refining")
+            self._close_pool()
             lf = yield from self._stage(refine4d.regular_steps(leaves, s, res, dt), 0.6, tex_end,
                                         "building views")
         staging = self._staging_dir()

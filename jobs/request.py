@@ -24,6 +24,7 @@ class Request:
     method: str = "aa"               # aa, raa, ia (certified) or mc (point samples)
     out_dir: str | None = None
     overwrite: bool = False
+    jobs: int = 0                    # worker processes; 0: one per core, 1: this process
 
     def validate(self, flag: str = "", max_resolution: int | None = MAX_RESOLUTION) -> None:
         """BakeInputError naming the first bad field; `flag` prefixes the field names
@@ -45,11 +46,15 @@ class Request:
             allowed = (f"outside {MIN_RESOLUTION}..{max_resolution}" if max_resolution
                        else f"not a size of at least {MIN_RESOLUTION}")
             raise BakeInputError(f"{resolution} {self.resolution!r} is {allowed}")
+        if not (isinstance(self.jobs, int) and self.jobs >= 0):
+            raise BakeInputError(f"{flag}jobs must be a number of processes >= 0 (0: one per "
+                                 f"core), not {self.jobs!r}")
 
 
 def scene_fields(scene, obj, prefix: str = "") -> dict:
     """The Request fields the panel's settings give for `obj` (scene.affine_bake PREFIX +
-    auto_resolution, resolution, tolerance, method, output_dir, overwrite); out_dir None
+    auto_resolution, resolution, tolerance, method, output_dir, overwrite; the processes
+    `jobs`, shared by every bake); out_dir None
     when no folder is chosen, BakeInputError when it is relative to an unsaved .blend."""
     import bpy
 
@@ -67,4 +72,4 @@ def scene_fields(scene, obj, prefix: str = "") -> dict:
                 resolution="auto" if get("auto_resolution") else get("resolution"),
                 tolerance=get("tolerance"), method=get("method"),
                 out_dir=bpy.path.abspath(folder) if folder else None,
-                overwrite=get("overwrite"))
+                overwrite=get("overwrite"), jobs=s.jobs)

@@ -66,7 +66,6 @@ class BakeRequest(Request):
     packing: str | None = None  # a channel packing: preset or "R=MAP,G=MAP,B=MAP[,A=MAP]"
     bits: str = "8"  # 8 | 16 (PNG) | half | float (EXR), or "MAP=BITS,...[,BITS]" per map
     normal_convention: str = "opengl"  # opengl (green up) | directx (green down)
-    jobs: int = 0  # worker processes refining tiles of a map; 0: one per core
     scheduler: str | None = None  # a Dask scheduler's address: tiles go to its cluster
 
     def validate(self, flag: str = "", max_resolution: int | None = MAX_RESOLUTION) -> None:
@@ -74,9 +73,6 @@ class BakeRequest(Request):
         if not (isinstance(self.max_regions, int) and self.max_regions > 0):
             raise BakeInputError(f"{flag}max-regions must be a number of region evaluations "
                                  f"> 0, not {self.max_regions!r}")
-        if not (isinstance(self.jobs, int) and self.jobs >= 0):
-            raise BakeInputError(f"{flag}jobs must be a number of processes >= 0 (0: one per "
-                                 f"core), not {self.jobs!r}")
         if self.normal_convention not in NORMAL_CONVENTIONS:
             raise BakeInputError(f"{flag}normal-convention must be opengl or directx, not "
                                  f"{self.normal_convention!r}")
@@ -115,7 +111,7 @@ def request_from_scene(scene: bpy.types.Scene, obj: bpy.types.Object) -> BakeReq
     return BakeRequest(**scene_fields(scene, obj),
                        target=s.socket if s.target == "socket" else s.target,
                        samples=s.mc_samples, max_depth=s.max_depth or None, margin=s.margin,
-                       pack_images=s.pack_images, jobs=s.jobs, bits=s.bits,
+                       pack_images=s.pack_images, bits=s.bits,
                        packing=None if s.packing == "none" else s.packing,
                        normal_convention=s.normal_convention)
 

@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .sampler4d import LightFieldSampler, PairModels, join_regions
+from .sampler4d import CHUNK_PAIRS, LightFieldSampler, PairModels, join_regions
 
 CONVERGED, LIMIT, BUDGET = 1, 4, 8
+BATCH_BOXES = 8192  # boxes per refinement step: several chunks of pairs for the workers
 
 
 @dataclass
@@ -45,10 +46,11 @@ def _split_axis(w: np.ndarray, width: np.ndarray, allowed: np.ndarray,
 
 def refine(sampler: LightFieldSampler, resolution: int, tolerance: float = 1e-3,
            view_tolerance: float | None = None, method: str = "aa", start_level: int = 2,
-           max_area_samples: int | None = None, chunk: int = 4096) -> LightFieldLeaves:
+           max_area_samples: int | None = None, chunk: int = CHUNK_PAIRS,
+           evaluate=None) -> LightFieldLeaves:
     """Adaptive 4D refinement of `sampler` for a `resolution`² texture per view."""
     steps = refine_steps(sampler, resolution, tolerance, view_tolerance, method, start_level,
-                         max_area_samples, chunk)
+                         max_area_samples, chunk, evaluate=evaluate)
     while True:
         try:
             next(steps)
@@ -59,10 +61,13 @@ def refine(sampler: LightFieldSampler, resolution: int, tolerance: float = 1e-3,
 def refine_steps(sampler: LightFieldSampler, resolution: int, tolerance: float = 1e-3,
                  view_tolerance: float | None = None, method: str = "aa",
                  start_level: int = 2, max_area_samples: int | None = None,
-                 chunk: int = 4096, batch: int = 2048):
+                 chunk: int = CHUNK_PAIRS, batch: int = BATCH_BOXES, evaluate=None):
     """`refine` as a generator: processes at most `batch` boxes per step and yields the
     fraction of the 4D domain finished so far (boxes that became leaves or meet no face,
-    by volume); its return value (StopIteration.value) is the LightFieldLeaves."""
+    by volume); its return value (StopIteration.value) is the LightFieldLeaves.
+    `evaluate(lo4, hi4, method, chunk)` → PairModels is `sampler.evaluate_pairs` or one
+    that gives the same on worker processes (`sampler4d.shared_pairs`); it counts the
+    evaluations in `sampler.area_samples` either way."""
     t0 = time.perf_counter()
     view_tolerance = tolerance if view_tolerance is None else view_tolerance
     grid = sampler.grid
@@ -75,6 +80,7 @@ def refine_steps(sampler: LightFieldSampler, resolution: int, tolerance: float =
     finest = np.array([1.0 / resolution, 1.0 / resolution, 1.0, 1.0])
     st_span = np.array([max(grid.s_range[1], 1.0), max(grid.t_range[1], 1.0)])
     eps = 1e-12
+    evaluate = evaluate or sampler.evaluate_pairs
     start_samples = sampler.area_samples
     out_lo, out_hi, out_blo, out_bhi, out_vi, out_flags, out_models = [], [], [], [], [], [], []
     nleaves = 0
@@ -92,7 +98,7 @@ def refine_steps(sampler: LightFieldSampler, resolution: int, tolerance: float =
         next_lo, next_hi = [], []
         for a in range(0, len(lo), batch):
             blo_box, bhi_box = lo[a:a + batch], hi[a:a + batch]
-            pm = sampler.evaluate_pairs(blo_box, bhi_box, method, chunk)
+            pm = evaluate(blo_box, bhi_box, method, chunk)
             blo, bhi, w, dep = join_regions(pm, len(blo_box), C)
             has = ~np.isnan(blo[:, 0])
             half = np.max(0.5 * (bhi - blo), axis=1)
@@ -116,7 +122,7 @@ def refine_steps(sampler: LightFieldSampler, resolution: int, tolerance: float =
                 remap = np.full(len(blo_box), -1, dtype=np.int64)
                 remap[li] = nleaves + np.arange(len(li))
                 models = pm.take(leaf[pm.region])
-                models.region = remap[models.region]
+                models.region, models.rem = remap[models.region], None
                 out_models.append(models)
                 out_lo.append(blo[li]), out_hi.append(bhi[li])
                 out_blo.append(blo_box[li]), out_bhi.append(bhi_box[li])

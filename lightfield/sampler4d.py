@@ -32,6 +32,10 @@ from .camera_plane import CameraGrid
 from .shadows import Shadows
 
 INPUT_SYMBOLS = 4  # u, v, s, t own symbols 0..3
+# Pairs evaluated together: as fast as 4096 on the light-field benchmark, and a refinement
+# step (refine4d.BATCH_BOXES) holds several chunks for the workers (shared_pairs).
+CHUNK_PAIRS = 1024
+PAIR_FIELDS = ("region", "tri", "box_lo", "box_hi", "c", "coef", "lo", "hi")
 
 
 def _arithmetic(name: str) -> Any:
@@ -43,7 +47,8 @@ def _arithmetic(name: str) -> Any:
 @dataclass
 class PairModels:
     """Per evaluated (region, triangle) pair: the affine model of each channel,
-    value ≈ c + Σ_i coef[..., i] · (x_i − mid_i) / half_i, clipped to [lo, hi]."""
+    value ≈ c + Σ_i coef[..., i] · (x_i − mid_i) / half_i, clipped to [lo, hi]; `rem` the
+    radius the input symbols do not carry (for the view dependence; None once not needed)."""
 
     region: np.ndarray   # (P,)
     tri: np.ndarray      # (P,) domain triangle
@@ -53,10 +58,13 @@ class PairModels:
     coef: np.ndarray     # (P, C, 4)
     lo: np.ndarray       # (P, C)
     hi: np.ndarray
+    rem: np.ndarray | None = None  # (P, C)
+
+    def _fields(self) -> tuple[str, ...]:
+        return PAIR_FIELDS if self.rem is None else PAIR_FIELDS + ("rem",)
 
     def take(self, mask) -> PairModels:
-        return PairModels(*(getattr(self, f)[mask] for f in
-                            ("region", "tri", "box_lo", "box_hi", "c", "coef", "lo", "hi")))
+        return PairModels(*(getattr(self, f)[mask] for f in self._fields()))
 
     @staticmethod
     def concat(parts: list[PairModels], channels: int) -> PairModels:
@@ -64,9 +72,9 @@ class PairModels:
             z = np.zeros
             return PairModels(z(0, np.int64), z(0, np.int64), z((0, 4)), z((0, 4)),
                               z((0, channels)), z((0, channels, 4)), z((0, channels)),
-                              z((0, channels)))
-        return PairModels(*(np.concatenate([getattr(p, f) for p in parts]) for f in
-                            ("region", "tri", "box_lo", "box_hi", "c", "coef", "lo", "hi")))
+                              z((0, channels)), z((0, channels)))
+        return PairModels(*(np.concatenate([getattr(p, f) for p in parts])
+                            for f in parts[0]._fields()))
 
     def value(self, idx: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Model values of pairs `idx` at 4D points x (len(idx), 4)."""
@@ -134,6 +142,16 @@ class LightFieldSampler:
     def channels(self) -> int:
         return self.program.channels
 
+    def worker_parts(self) -> tuple:
+        """Plain data that ``from_worker_parts`` rebuilds this sampler from in a worker
+        process (bake.pool): graph, mesh arrays, grid and lights pickle."""
+        return (LightFieldSampler, self.graph, self.data, self.grid, self.lighting)
+
+    @staticmethod
+    def from_worker_parts(parts: tuple) -> LightFieldSampler:
+        cls, graph, data, grid, lighting = parts
+        return cls(graph, data, grid, lighting, warn=False)
+
     def depths(self) -> np.ndarray:
         """Depth along the grid's view direction of every mesh vertex (world space)."""
         m = np.asarray(self.data.matrix_world, dtype=np.float64)
@@ -198,41 +216,51 @@ class LightFieldSampler:
         x = np.concatenate([uv, np.tile([[s, t]], (len(uv), 1))], axis=1)
         return self.points(x).reshape(resolution, resolution, self.channels)
 
-    def evaluate_pairs(self, lo4: np.ndarray, hi4: np.ndarray, method: str = "aa",
-                       chunk: int = 4096) -> PairModels:
-        """Every (region, triangle) pair of the boxes [lo4, hi4] evaluated in `method`:
-        bounds and affine models (chunked)."""
+    def pair_boxes(self, lo4: np.ndarray, hi4: np.ndarray) -> tuple:
+        """(region, tri, box_lo, box_hi) of every (region, triangle) pair of the boxes [lo4,
+        hi4] (N, 4): their (u, v) part clipped to the triangle's bounding box."""
+        region, tri, clo, chi = self.domain.pairs(lo4[:, :2], hi4[:, :2])
+        return (region, tri, np.concatenate([clo, lo4[region, 2:]], axis=1),
+                np.concatenate([chi, hi4[region, 2:]], axis=1))
+
+    def evaluate_chunk(self, region: np.ndarray, tri: np.ndarray, blo: np.ndarray,
+                       bhi: np.ndarray, method: str) -> PairModels:
+        """One chunk of pairs (`pair_boxes`) evaluated in `method` together: bounds and
+        affine models. Affine arithmetic condenses symbols over a chunk's rows, so a pair's
+        result depends on its chunk; chunks are therefore cut the same way wherever they
+        are evaluated (`pair_chunks`)."""
+        ar = _arithmetic(method)
+        m, C = len(region), self.channels
+        forms = self._run(ar, tri, blo, bhi)
+        lo, hi, c = np.empty((m, C)), np.empty((m, C)), np.empty((m, C))
+        coef = np.empty((m, C, 4))
+        rem = np.empty((m, C))
+        for k, f in enumerate(forms):
+            lo[:, k], hi[:, k], c[:, k], coef[:, k], rem[:, k] = _form_parts(ar, f, m)
+        self.area_samples += m
+        return PairModels(region, tri, blo, bhi, c, coef, lo, hi, rem)
+
+    def pair_chunks(self, lo4: np.ndarray, hi4: np.ndarray, method: str,
+                    chunk: int = CHUNK_PAIRS) -> list[tuple]:
+        """The `evaluate_chunk` arguments of the boxes [lo4, hi4]: their pairs, `chunk` at a
+        time in (region, triangle) order."""
         if method not in METHODS:
             raise ValueError(f"method {method!r} is not one of {METHODS}")
         lo4 = np.asarray(lo4, dtype=np.float64).reshape(-1, 4)
         hi4 = np.asarray(hi4, dtype=np.float64).reshape(-1, 4)
-        region, tri, clo, chi = self.domain.pairs(lo4[:, :2], hi4[:, :2])
-        C = self.channels
-        ar = _arithmetic(method)
-        parts = []
-        for a in range(0, len(region), chunk):
-            sl = slice(a, a + chunk)
-            r, tr = region[sl], tri[sl]
-            blo = np.concatenate([clo[sl], lo4[r, 2:]], axis=1)
-            bhi = np.concatenate([chi[sl], hi4[r, 2:]], axis=1)
-            m = len(r)
-            forms = self._run(ar, tr, blo, bhi)
-            lo, hi, c = np.empty((m, C)), np.empty((m, C)), np.empty((m, C))
-            coef = np.empty((m, C, 4))
-            rem = np.empty((m, C))
-            for k, f in enumerate(forms):
-                lo[:, k], hi[:, k], c[:, k], coef[:, k], rem[:, k] = _form_parts(ar, f, m)
-            self.area_samples += m
-            pm = PairModels(r, tr, blo, bhi, c, coef, lo, hi)
-            pm.rem = rem  # type: ignore[attr-defined]
-            parts.append(pm)
-        out = PairModels.concat(parts, C)
-        out.rem = (np.concatenate([p.rem for p in parts]) if parts  # type: ignore
-                   else np.zeros((0, C)))
-        return out
+        pairs = self.pair_boxes(lo4, hi4)
+        return [tuple(x[a:a + chunk] for x in pairs) + (method,)
+                for a in range(0, len(pairs[0]), chunk)]
+
+    def evaluate_pairs(self, lo4: np.ndarray, hi4: np.ndarray, method: str = "aa",
+                       chunk: int = CHUNK_PAIRS) -> PairModels:
+        """Every (region, triangle) pair of the boxes [lo4, hi4] evaluated in `method`:
+        bounds and affine models, `chunk` pairs at a time."""
+        chunks = self.pair_chunks(lo4, hi4, method, chunk)
+        return PairModels.concat([self.evaluate_chunk(*c) for c in chunks], self.channels)
 
     def bounds(self, lo4: np.ndarray, hi4: np.ndarray, method: str = "aa",
-               chunk: int = 4096) -> ViewBounds:
+               chunk: int = CHUNK_PAIRS) -> ViewBounds:
         """Certified bounds of the radiance over each 4D box: lo, hi each (N, C), NaN
         where the box meets no face; axis_weights (N, 4), the summed |coefficient| of the
         u, v, s, t symbols over channels (max over the box's triangles); view_dependence
@@ -242,6 +270,22 @@ class LightFieldSampler:
         pm = self.evaluate_pairs(lo4, hi4, method, chunk)
         lo, hi, w, dep = join_regions(pm, len(lo4), self.channels)
         return ViewBounds(lo, hi, axis_weights=w, view_dependence=dep)
+
+
+def shared_pairs(sampler: LightFieldSampler, call, lo4: np.ndarray, hi4: np.ndarray,
+                 method: str = "aa", chunk: int = CHUNK_PAIRS) -> PairModels:
+    """`sampler.evaluate_pairs` with its chunks shared out: `call(chunks)` runs
+    `evaluate_chunk` on each (on worker processes' copies of the sampler, bake.pool's
+    "pairs", and here) and returns the models in order. Chunks are cut as in one process,
+    so the result is that of one process, bit for bit; a single chunk is evaluated here."""
+    chunks = sampler.pair_chunks(lo4, hi4, method, chunk)
+    if len(chunks) < 2:
+        models = [sampler.evaluate_chunk(*c) for c in chunks]
+    else:
+        before = sampler.area_samples  # chunks evaluated here count themselves
+        models = call(chunks)
+        sampler.area_samples = before + sum(len(m.region) for m in models)
+    return PairModels.concat(models, sampler.channels)
 
 
 def join_regions(pm: PairModels, n: int, C: int):

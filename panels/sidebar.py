@@ -70,6 +70,7 @@ def draw_light_field_section(layout, context) -> None:
     col.prop(settings, "lf_method")
     if settings.lf_method != "mc":
         col.prop(settings, "lf_tolerance")
+        col.prop(settings, "jobs")
     row = col.row(align=True)
     row.prop(settings, "lf_auto_resolution", text="Auto")
     sub = row.row(align=True)

@@ -3,7 +3,6 @@ the workers, and no worker left after a cancel or a worker's error."""
 
 from __future__ import annotations
 
-import os
 import time
 
 import numpy as np
@@ -16,6 +15,7 @@ from affine_bake.bake.refine import grid_roots
 from affine_bake.jobs.texture import TextureBakeJob
 from affine_bake.tests.support import oracle, scenes
 from affine_bake.tests.support.failing import FAILURE_TEXT, FailingSampler
+from affine_bake.tests.support.processes import gone
 from affine_bake.tests.support.scenes import texture_request
 
 pytestmark = [pytest.mark.bpy, pytest.mark.cycles]
@@ -34,17 +34,6 @@ def noise_plane(scale: float = 4.0, detail: float = 2.0):
     nt.links.new(noise.outputs["Color"], colour)
     obj.data.materials.append(mat)
     return obj
-
-
-def gone(pids: list[int]) -> bool:
-    """Whether none of the processes exists any more (exited and reaped)."""
-    for pid in pids:
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            continue
-        return False
-    return True
 
 
 @pytest.mark.parametrize("resolution", [32, "auto"])

@@ -160,6 +160,7 @@ def test_cli_inside_blender_mc_texture_only(blend, tmp_path):
     (["--method", "mc", "--resolution", "auto"], "--method mc needs an explicit"),
     (["--views-only", "--texture-only"], "not allowed with"),
     (["--grid", "100x1"], "each side must be 1..64"),
+    (["--jobs", "-1"], "--jobs must be a number of processes >= 0"),
 ])
 def test_cli_bad_input_exits_2_and_touches_nothing(blend, tmp_path, capsys, extra, needle):
     out = tmp_path / "out"
