@@ -16,8 +16,8 @@ the bake itself needs. A least-squares fit peak = a + b · (views · res²) over
 gives bytes per view-texel and the 17 × 17 × 1024² extrapolation; `--full` also measures
 17 × 17 × 1024² itself.
 
-**cycles**: our adaptive bake (LightFieldJob, texture only: evaluations and wall time,
-median of `--repeats`) against Cycles baking the same views: one COMBINED bake per grid
+**cycles**: our adaptive bake (LightFieldJob on every core, texture only: evaluations and
+wall time, median of `--repeats`) against Cycles baking the same views: one COMBINED bake per grid
 camera (`view_from='ACTIVE_CAMERA'`, direct light only, 1 spp — deterministic at texel
 centres, so 1 spp already reaches our accuracy; the max |ours − Cycles| over all views is
 reported), each bake timed (sum = the light field, median per view). Evaluations: Cycles
@@ -210,7 +210,7 @@ def bench_cycles(grid_n: int, res: int, repeats: int) -> dict:
     cyc_evals = grid.views * res * res
     return {
         "grid": grid_n, "views": grid.views, "res": res, "repeats": repeats,
-        "ours_wall_s": ours_wall, "ours_walls": walls,
+        "ours_wall_s": ours_wall, "ours_walls": walls, "ours_jobs": ours["jobs"],
         "ours_evaluations": ours["adaptive_evaluations"],
         "ours_area_samples": ours["area_samples"], "ours_point_samples": ours["point_samples"],
         "regular_samples": ours["regular_samples"],

@@ -338,11 +338,12 @@ def lightfield_memory_md(res: dict, key: str = "memory") -> str:
 
 def lightfield_cycles_md(res: dict) -> str:
     """bench_lightfield.py cycles: the adaptive light field against Cycles' bake per view."""
-    head = ["grid", "texture", "ours: evaluations", "ours: wall", "Cycles: shaded texels",
-            "Cycles: wall (median/view)", "evaluations ratio", "wall ratio (Cycles/ours)",
-            "max \\|ours − Cycles\\|"]
-    rows = [[f"{c['grid']}×{c['grid']}", f"{c['res']}²", f"{c['ours_evaluations']:,}",
-             f"{c['ours_wall_s']:.1f} s", f"{c['cycles_evaluations']:,}",
+    head = ["grid", "texture", "ours: evaluations (per view-texel)", "ours: wall (processes)",
+            "Cycles: shaded texels", "Cycles: wall (median/view)", "evaluations ratio",
+            "wall ratio (Cycles/ours)", "max \\|ours − Cycles\\|"]
+    rows = [[f"{c['grid']}×{c['grid']}", f"{c['res']}²",
+             f"{c['ours_evaluations']:,} ({c['ours_evaluations'] / c['cycles_evaluations']:.3f})",
+             f"{c['ours_wall_s']:.1f} s ({c.get('ours_jobs', 1)})", f"{c['cycles_evaluations']:,}",
              f"{c['cycles_total_s']:.1f} s ({c['cycles_median_view_s']:.2f} s)",
              f"{c['eval_ratio_cycles_over_ours']:.1f}×",
              f"{c['wall_ratio_cycles_over_ours']:.2f}×", f"{c['max_abs_error_vs_cycles']:.2g}"]

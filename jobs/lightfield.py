@@ -337,7 +337,7 @@ class LightFieldJob(SlicedJob):
             base["texel_max_bound_halfwidth"] = refine4d.max_bound_halfwidth(lf)
         base.update({
             "object": self.obj.name, "material": self.material.name, "uv_map": r.uv_map,
-            "method": r.method,
+            "method": r.method, "jobs": self.jobs,
             "tolerance": r.tolerance, "resolution": [res, res], "camera": self.camera.name,
             "num_cams": [g.num_x, g.num_y], "baseline": g.baseline,
             "focus_distance": g.focus_distance, "views": g.views, "grid": g.to_dict(),
