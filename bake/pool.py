@@ -151,6 +151,12 @@ class WorkerPool:
                     results[busy.pop(w)] = body
         return results
 
+    def setup(self, function: str, *args: Any) -> None:
+        """Give every worker a state for "state" requests: ``function`` ("module.path:name"
+        under the package) called on the worker's sampler and `args` (plain data)."""
+        for w in range(self.size):
+            self._send(w, "setup", (function, args))
+
     def _wait(self) -> list[int]:
         """Workers with a message (or that ended) within POLL_S."""
         ready = wait(self._conns + [p.sentinel for p in self._procs], timeout=POLL_S)
@@ -356,6 +362,7 @@ def serve(conn, payload: bytes) -> None:
     is sent (rebuilding the sampler when another is loaded) until its connection closes; an
     error is sent back and ends the worker."""
     _worker_setup()
+    state = None
     try:
         sampler = _rebuild(payload)
         conn.send(("ready", None))
@@ -373,6 +380,13 @@ def serve(conn, payload: bytes) -> None:
             if kind == "pairs":  # a light field's chunk (lightfield.sampler4d.shared_pairs)
                 conn.send(("done", sampler.evaluate_chunk(*body)))
                 continue
+            if kind == "setup":  # WorkerPool.setup: the state "state" requests call
+                function, args = body
+                state = _function(function)(sampler, *args)
+                continue
+            if kind == "state":
+                conn.send(("done", state(*body)))
+                continue
             result = tiles_mod.refine(sampler, body,
                                       lambda *progress: conn.send(("progress", progress)))
             conn.send(("done", result))
@@ -381,6 +395,14 @@ def serve(conn, payload: bytes) -> None:
             conn.send(("error", (_picklable(exc), traceback.format_exc())))
         except (OSError, EOFError):
             pass
+
+
+def _function(spec: str) -> Callable:
+    """The function "module.path:name" names under the package."""
+    import importlib
+
+    module, _, name = spec.partition(":")
+    return getattr(importlib.import_module(f"{PACKAGE}.{module}"), name)
 
 
 def _rebuild(payload: bytes):
@@ -393,18 +415,14 @@ def _rebuild(payload: bytes):
 def serve_calls(conn, _payload: bytes) -> None:
     """A background worker's life: run each function it is sent and send back its result
     (or its error) until its connection closes."""
-    import importlib
-
     _worker_setup()
     while True:
         try:
             function, args = conn.recv()
         except (EOFError, OSError):
             return
-        module, _, name = function.partition(":")
         try:
-            result = getattr(importlib.import_module(f"{PACKAGE}.{module}"), name)(*args)
-            conn.send(("done", result))
+            conn.send(("done", _function(function)(*args)))
         except Exception as exc:
             conn.send(("error", (_picklable(exc), traceback.format_exc())))
 

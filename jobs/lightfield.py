@@ -37,6 +37,7 @@ from .scene import available_memory, workers_that_fit
 
 AUTO_CAP, AUTO_FLOOR = 256, 16   # auto resolution: texture size per view in [16, 256]
 MAX_CAMS = 64                    # per grid axis
+VIEWS_PER_PROCESS = 4            # views of the regular array handed out per process at once
 LIGHTING_NOTE = ("direct light with the object's shadows on itself (hard, every light a point "
                  "or a direction); no indirect light, no other object's shadows")
 
@@ -225,6 +226,23 @@ class LightFieldJob(SlicedJob):
 
         return partial(shared_pairs, self.sampler, call)
 
+    def _views(self):
+        """The regular array's views shared by this process and the refinement's workers
+        when it had some (a few views per call, so few are held at once), else None."""
+        pool = self._pool
+        if pool is None:
+            return None
+
+        def shared(texels, views: list[int]):
+            pool.setup("lightfield.refine4d:view_texels", texels.leaves, texels.res,
+                       texels.dtype)
+            window = VIEWS_PER_PROCESS * (pool.size + 1)
+            for a in range(0, len(views), window):
+                yield from pool.call("state", [(v,) for v in views[a:a + window]],
+                                     here=lambda request: texels.view(*request))
+
+        return shared
+
     def _close_pool(self) -> None:
         if self._pool is not None:
             self._pool.close()
@@ -266,9 +284,10 @@ class LightFieldJob(SlicedJob):
                 res = int(r.resolution)
                 leaves = yield from self._stage(refine4d.refine_steps(s, res, **kw),
                                                 0.0, 0.6, "refining")
+            lf = yield from self._stage(refine4d.regular_steps(leaves, s, res, dt,
+                                                               shared=self._views()),
+                                        0.6, tex_end, "building views")
             self._close_pool()
-            lf = yield from self._stage(refine4d.regular_steps(leaves, s, res, dt), 0.6, tex_end,
-                                        "building views")
         staging = self._staging_dir()
         committed = False
         renderer = None

@@ -9,6 +9,7 @@ each texel of each view from its leaf's affine model. The rules: docs/lightfield
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -265,41 +266,69 @@ def regular(leaves: LightFieldLeaves, sampler: LightFieldSampler, resolution: in
 
 
 def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resolution: int,
-                  dtype=np.float32, views: list[int] | None = None):
+                  dtype=np.float32, views: list[int] | None = None, shared=None):
     """`regular` as a generator: one view per step, yielding the fraction of views done;
-    returns (StopIteration.value) the RegularLightField."""
+    returns (StopIteration.value) the RegularLightField. `shared(texels, views)`, when
+    given, yields `texels.view(v)` of each view in order, computed in other processes
+    too (as `view_texels` builds them there)."""
     res = resolution
-    grid = sampler.grid
+    texels = ViewTexels(leaves, sampler, res, dtype)
     C = sampler.channels
-    views = list(range(grid.views)) if views is None else list(views)
-    yy, xx = np.divmod(np.arange(res * res), res)
-    uv = np.stack([(xx + 0.5) / res, (yy + 0.5) / res], axis=1)
-    tri, _ = sampler.domain.locate(uv)
-    cover = tri >= 0
-    T = max(sampler.domain.triangles, 1)
-    m = leaves.models
-    keys = m.region * T + m.tri
-    order = np.argsort(keys, kind="stable")
-    skeys = keys[order]
-    bt = bound_dtype(dtype)
+    views = list(range(sampler.grid.views)) if views is None else list(views)
     pv_all, values = _planar(len(views), res, C, dtype)
-    plo_all, lo_all = _planar(len(views), res, C, bt)
-    phi_all, hi_all = _planar(len(views), res, C, bt)
-    st_all = grid.grid_coords()
-    before = sampler.point_samples
-    i0, i1 = _texel_ranges(leaves.box_lo[:, :2], leaves.box_hi[:, :2], res)
-    lookup = (order, skeys)
-    static = _StaticTexels(leaves, grid, lookup, T, tri, uv, (i0, i1), res, bt)
-    for vi, view in enumerate(views):
-        vals = np.zeros((res * res, C), dtype=dtype)  # one view at a time, then stored
+    plo_all, lo_all = _planar(len(views), res, C, texels.bound_type)
+    phi_all, hi_all = _planar(len(views), res, C, texels.bound_type)
+    points = 0
+    buffers = map(texels.view, views) if shared is None else shared(texels, views)
+    for vi, (vals, blo_out, bhi_out, evaluated) in enumerate(buffers):
+        _store(pv_all, vi, vals, res)
+        _store(plo_all, vi, blo_out, res)
+        _store(phi_all, vi, bhi_out, res)
+        points += evaluated
+        yield (vi + 1) / len(views)
+    return RegularLightField(values, lo_all, hi_all, texels.cover.reshape(res, res), points)
+
+
+class ViewTexels:
+    """The regular array one view at a time: what every view reads (the texel centres,
+    the (leaf, triangle) lookup, the view-wide models) is set up once; `view(v)` gives a
+    view's buffers. Built the same in a worker process (`view_texels`)."""
+
+    def __init__(self, leaves: LightFieldLeaves, sampler: LightFieldSampler,
+                 resolution: int, dtype=np.float32) -> None:
+        res = resolution
+        self.leaves, self.sampler, self.res, self.dtype = leaves, sampler, res, dtype
+        self.bound_type = bound_dtype(dtype)
+        yy, xx = np.divmod(np.arange(res * res), res)
+        self.uv = np.stack([(xx + 0.5) / res, (yy + 0.5) / res], axis=1)
+        self.tri, _ = sampler.domain.locate(self.uv)
+        self.cover = self.tri >= 0
+        self.T = max(sampler.domain.triangles, 1)
+        m = leaves.models
+        keys = m.region * self.T + m.tri
+        order = np.argsort(keys, kind="stable")
+        self.lookup = (order, keys[order])
+        self.ranges = _texel_ranges(leaves.box_lo[:, :2], leaves.box_hi[:, :2], res)
+        self.static = _StaticTexels(leaves, sampler.grid, self.lookup, self.T, self.tri,
+                                    self.uv, self.ranges, res, self.bound_type)
+
+    def view(self, view: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """(values, lo, hi) of `view`, each (res², C) with row 0 at v = 0, and the point
+        evaluations they took."""
+        leaves, sampler, m = self.leaves, self.sampler, self.leaves.models
+        res, dtype, bt, T = self.res, self.dtype, self.bound_type, self.T
+        uv, tri, cover, lookup = self.uv, self.tri, self.cover, self.lookup
+        C = sampler.channels
+        before = sampler.point_samples
+        vals = np.zeros((res * res, C), dtype=dtype)
         blo_out = np.full((res * res, C), np.nan, dtype=bt)
         bhi_out = np.full((res * res, C), np.nan, dtype=bt)
-        s, t = st_all[view]
+        s, t = sampler.grid.grid_coords()[view]
         cand = np.flatnonzero((leaves.box_lo[:, 2] <= s + 1e-9) & (leaves.box_hi[:, 2] >= s - 1e-9)
                               & (leaves.box_lo[:, 3] <= t + 1e-9)
                               & (leaves.box_hi[:, 3] >= t - 1e-9))
-        leaf_of = _leaf_of_texels(cand, i0, i1, res)
-        here = static.leaf_is(leaf_of)  # texels the view-wide models give at once
+        leaf_of = _leaf_of_texels(cand, *self.ranges, res)
+        here = self.static.leaf_is(leaf_of)  # texels the view-wide models give at once
         idx = np.flatnonzero(cover & (leaf_of >= 0) & ~here)
         x = np.concatenate([uv[idx], np.tile([[s, t]], (len(idx), 1))], axis=1)
         pair, found = _find_pairs(lookup, leaf_of[idx] * T + tri[idx])
@@ -329,13 +358,14 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
                                         _down(pv, bt))
             bhi_out[missing] = np.where(ok[:, None], _up(leaves.hi[np.maximum(lf, 0)], bt),
                                         _up(pv, bt))
-        static.fill(here, s, t, vals, blo_out, bhi_out)
-        _store(pv_all, vi, vals, res)
-        _store(plo_all, vi, blo_out, res)
-        _store(phi_all, vi, bhi_out, res)
-        yield (vi + 1) / len(views)
-    return RegularLightField(values, lo_all, hi_all, cover.reshape(res, res),
-                             sampler.point_samples - before)
+        self.static.fill(here, s, t, vals, blo_out, bhi_out)
+        return vals, blo_out, bhi_out, sampler.point_samples - before
+
+
+def view_texels(sampler: LightFieldSampler, leaves: LightFieldLeaves, resolution: int,
+                dtype) -> Callable[[int], tuple]:
+    """A worker process's `ViewTexels(...).view` (bake.pool's "setup")."""
+    return ViewTexels(leaves, sampler, resolution, dtype).view
 
 
 def _leaf_of_texels(leaves: np.ndarray, i0: np.ndarray, i1: np.ndarray, res: int) -> np.ndarray:

@@ -1,5 +1,6 @@
 """Light fields on worker processes (bake.pool): the same files as one process, the chunks
-of boxes evaluated as in one process, and no worker left after the job or a cancel."""
+of boxes evaluated as in one process, and no worker left after the job or a cancel (in the
+refinement and in the regular array's views)."""
 
 from __future__ import annotations
 
@@ -77,11 +78,12 @@ def test_shared_chunks_are_the_chunks_of_one_process(patch_plane):
                               equal_nan=True), field
 
 
-def test_cancel_while_workers_refine_ends_them_within_a_second(patch_plane, tmp_path):
+@pytest.mark.parametrize("stage", ["refining", "building views"])
+def test_a_cancel_ends_the_workers_within_a_second(patch_plane, tmp_path, stage):
     job = _job(patch_plane, tmp_path / "out", jobs=2)
     deadline = time.monotonic() + 60
-    while job._pool is None:  # the first batch of several chunks starts the workers
-        assert not job.step(0.02) and time.monotonic() < deadline
+    while job._pool is None or not job.message.startswith(stage):  # the workers help
+        assert not job.step(0.0) and time.monotonic() < deadline
     pids = list(job.worker_pids)
     assert len(pids) == 1 and not gone(pids)
     start = time.monotonic()
