@@ -86,11 +86,15 @@ class WorkerPool:
             self._payload = payload
             self._generation += 1
 
-    def _send(self, w: int, kind: str, body: Any) -> None:
+    def _send(self, w: int, kind: str, body: Any, message: bytes | None = None) -> None:
+        """(kind, body) to worker w (or `message`, that pair pickled once for several)."""
         if self._loaded[w] != self._generation:
             self._conns[w].send(("load", self._payload))
             self._loaded[w] = self._generation
-        self._conns[w].send((kind, body))
+        if message is None:
+            self._conns[w].send((kind, body))
+        else:
+            self._conns[w].send_bytes(message)
 
     def run(self, tiles: list[Tile]) -> Iterator[tuple[float, int, int]]:
         """Refine every tile; yields (settled area, region evaluations, certain evaluations)
@@ -154,8 +158,10 @@ class WorkerPool:
     def setup(self, function: str, *args: Any) -> None:
         """Give every worker a state for "state" requests: ``function`` ("module.path:name"
         under the package) called on the worker's sampler and `args` (plain data)."""
+        body = (function, args)
+        message = pickle.dumps(("setup", body), protocol=pickle.HIGHEST_PROTOCOL)
         for w in range(self.size):
-            self._send(w, "setup", (function, args))
+            self._send(w, "setup", body, message)
 
     def _wait(self) -> list[int]:
         """Workers with a message (or that ended) within POLL_S."""
@@ -358,9 +364,9 @@ class SharedWorkers:
 
 # the worker side ------------------------------------------------------------------------
 def serve(conn, payload: bytes) -> None:
-    """A worker's life: rebuild the sampler, then refine the tiles or evaluate the chunks it
-    is sent (rebuilding the sampler when another is loaded) until its connection closes; an
-    error is sent back and ends the worker."""
+    """A worker's life: rebuild the sampler, then refine the tiles, evaluate the chunks and
+    answer the state's requests it is sent (rebuilding the sampler when another is
+    loaded) until its connection closes; an error is sent back and ends the worker."""
     _worker_setup()
     state = None
     try:

@@ -60,10 +60,10 @@ def add_parser(sub) -> None:
 
 
 def add_jobs_argument(parser, what: str) -> None:
-    """--jobs, the worker processes of a bake (the `bake` and `lightfield` commands)."""
+    """--jobs, the processes of a bake (the `bake` and `lightfield` commands)."""
     parser.add_argument("--jobs", type=int, default=0,
-                        help=f"worker processes {what} in parallel (default 0: one per "
-                             "core; 1: in this process)")
+                        help=f"processes {what} in parallel (default 0: one per core; 1: "
+                             "this process alone)")
 
 
 def parse_resolution(text: str) -> int | str:

@@ -30,7 +30,7 @@ def add_parser(sub) -> None:
     lf.add_argument("--tolerance", type=float, default=1e-3)
     lf.add_argument("--method", choices=BAKE_METHODS, default="aa",
                     help="aa, raa, ia: certified bounds; mc: point samples at texel centres")
-    add_jobs_argument(lf, "evaluating the refinement's boxes")
+    add_jobs_argument(lf, "evaluating the refinement's boxes and the views")
     lf.add_argument("--material", help="material to bake (default: the active one)")
     lf.add_argument("--uv-map", help="UV map of the textures (default: the active one)")
     lf.add_argument("--name", default="lightfield", help="file-name stem (default lightfield)")

@@ -38,6 +38,7 @@ from .scene import available_memory, workers_that_fit
 AUTO_CAP, AUTO_FLOOR = 256, 16   # auto resolution: texture size per view in [16, 256]
 MAX_CAMS = 64                    # per grid axis
 VIEWS_PER_PROCESS = 4            # views of the regular array handed out per process at once
+SHARED_VIEW_TEXELS = 4 << 20     # a regular array this big starts workers (≈ 1 s in one)
 LIGHTING_NOTE = ("direct light with the object's shadows on itself (hard, every light a point "
                  "or a direction); no indirect light, no other object's shadows")
 
@@ -218,20 +219,26 @@ class LightFieldJob(SlicedJob):
             return None
 
         def call(chunks: list) -> list:
-            if self._pool is None:
-                self._pool = WorkerPool(self.sampler.worker_parts(), self.jobs - 1)
-                self.worker_pids += self._pool.pids
-            return self._pool.call("pairs", chunks,
-                                   here=lambda chunk: self.sampler.evaluate_chunk(*chunk))
+            return self._workers().call("pairs", chunks,
+                                        here=lambda chunk: self.sampler.evaluate_chunk(*chunk))
 
         return partial(shared_pairs, self.sampler, call)
 
-    def _views(self):
-        """The regular array's views shared by this process and the refinement's workers
-        when it had some (a few views per call, so few are held at once), else None."""
-        pool = self._pool
-        if pool is None:
+    def _workers(self) -> WorkerPool:
+        """The `jobs` − 1 worker processes (started on first use)."""
+        if self._pool is None:
+            self._pool = WorkerPool(self.sampler.worker_parts(), self.jobs - 1)
+            self.worker_pids += self._pool.pids
+        return self._pool
+
+    def _views(self, res: int):
+        """The regular array's views shared by this process and the workers (a few views
+        per call, so few are held at once) when the refinement had workers or the views
+        are many texels, else None (here alone)."""
+        if self.jobs < 2 or (self._pool is None and self.grid.views * res * res
+                             < SHARED_VIEW_TEXELS):
             return None
+        pool = self._workers()
 
         def shared(texels, views: list[int]):
             pool.setup("lightfield.refine4d:view_texels", texels.leaves, texels.res,
@@ -285,7 +292,7 @@ class LightFieldJob(SlicedJob):
                 leaves = yield from self._stage(refine4d.refine_steps(s, res, **kw),
                                                 0.0, 0.6, "refining")
             lf = yield from self._stage(refine4d.regular_steps(leaves, s, res, dt,
-                                                               shared=self._views()),
+                                                               shared=self._views(res)),
                                         0.6, tex_end, "building views")
             self._close_pool()
         staging = self._staging_dir()

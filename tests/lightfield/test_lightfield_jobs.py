@@ -51,6 +51,26 @@ def test_three_processes_write_what_one_writes(patch_plane, tmp_path):
         assert results[1].stats[key] == results[3].stats[key], key
 
 
+def test_many_views_of_few_boxes_are_built_on_the_workers_too(tmp_path):
+    """A diffuse plane refines in a few boxes; its 4 × 4 views of 512² are worth sharing."""
+    def diffuse(nt):
+        node = nt.nodes.new("ShaderNodeBsdfDiffuse")
+        node.inputs["Color"].default_value = (0.8, 0.6, 0.4, 1.0)
+        return node
+
+    _, obj, _, _ = scenes.light_field_scene(diffuse, 4, 0.05)
+    texture = {}
+    for jobs in (1, 2):
+        job = LightFieldJob(LightFieldRequest(
+            object_name=obj.name, out_dir=str(tmp_path / f"jobs{jobs}"), grid=(4, 4),
+            baseline=0.05, resolution=512, tolerance=1e-3, views=False, jobs=jobs))
+        outcome = job.run()
+        assert outcome.error is None and outcome.stats["area_samples"] < 2000
+        assert len(job.worker_pids) == jobs - 1 and gone(job.worker_pids)
+        texture[jobs] = Path(outcome.stats["files"]["texture"]).read_bytes()
+    assert texture[1] == texture[2]
+
+
 def test_shared_chunks_are_the_chunks_of_one_process(patch_plane):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
