@@ -33,7 +33,6 @@ from ..lightfield.sampler4d import shared_pairs
 from ..shader_nodes.errors import BakeInputError, UnsupportedVersionError
 from .base import JobOutcome, check_out_folder, refuse_existing
 from .request import Request, scene_fields
-from .scene import available_memory, workers_that_fit
 
 AUTO_CAP, AUTO_FLOOR = 256, 16   # auto resolution: texture size per view in [16, 256]
 MAX_CAMS = 64                    # per grid axis
@@ -102,7 +101,7 @@ class LightFieldJob(SlicedJob):
         self.request = r = request
         self.scene = scene or bpy.context.scene
         self._check_request()
-        from .scene import bake_material, find_object
+        from .scene import available_memory, bake_material, find_object, workers_that_fit
 
         self.obj = find_object(r.object_name)
         self.material = bake_material(self.obj, r.material)
