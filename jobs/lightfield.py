@@ -10,7 +10,7 @@ into a hidden staging folder that is moved into place only at the very end: a ca
 failed job leaves the output folder (and the scene) as it was.
 
 Files (lightfield.outputs): NAME.exr (multi-part, part Cam000 … per view), NAME.bounds.exr,
-NAME_png/texture_Cam000.png …, input_Cam000.png … (EEVEE renders of the views),
+NAME_error.png, NAME_png/texture_Cam000.png …, input_Cam000.png … (EEVEE renders of the views),
 parameters.cfg (HCI benchmark) and NAME.stats.json. `views=False` (--texture-only) skips
 the renders, `texture=False` (--views-only) the textures; both write parameters.cfg and
 the stats.
@@ -323,8 +323,9 @@ class LightFieldJob(SlicedJob):
                 extra["sweep"] = final["sweep"]
             self.message = "writing files"
             yield
-            stats = self._stats(leaves, lf, res, auto)
-            files = self._write(staging, lf, stats, extra, final)
+            widths = refine4d.bound_halfwidths(lf, r.tolerance)
+            stats = self._stats(leaves, lf, res, auto, widths)
+            files = self._write(staging, lf, stats, extra, final, widths[0])
             self._commit(staging, final)
             committed = True
         finally:
@@ -346,7 +347,7 @@ class LightFieldJob(SlicedJob):
                   for v in sweep_order(g.num_x, g.num_y))
         write_gif(frames, staging / f"{self.request.name}_sweep.gif")
 
-    def _stats(self, leaves, lf, res: int, auto) -> dict:
+    def _stats(self, leaves, lf, res: int, auto, widths: tuple) -> dict:
         from ..lightfield import refine4d
 
         r, g, s = self.request, self.grid, self.sampler
@@ -358,8 +359,10 @@ class LightFieldJob(SlicedJob):
         adaptive = base["area_samples"] + lf.point_samples
         if auto:
             adaptive += auto["first_pass_area_samples"] if auto["chosen"] != AUTO_CAP else 0
-        if lf.lo is not None:  # a view at a time: no full-grid float64 temporaries
-            base["texel_max_bound_halfwidth"] = refine4d.max_bound_halfwidth(lf)
+        if lf.lo is not None:
+            _, over, largest = widths
+            base.update({"texel_max_bound_halfwidth": largest, "texel_views": regular,
+                         "texel_views_over_tolerance": over})
         base.update({
             "object": self.obj.name, "material": self.material.name, "uv_map": r.uv_map,
             "method": r.method, "jobs": self.jobs,
@@ -375,13 +378,20 @@ class LightFieldJob(SlicedJob):
         })
         return base
 
-    def _write(self, staging: Path, lf, stats: dict, extra: dict, final: dict) -> dict:
+    def _write(self, staging: Path, lf, stats: dict, extra: dict, final: dict,
+               worst) -> dict:
+        from ..bake.errorplot import error_plot
+        from ..bake.outputs import png_bytes
         from ..lightfield.outputs import write_light_field
 
         r = self.request
+        plot = None
+        if lf.lo is not None and r.texture:
+            plot = png_bytes(error_plot(worst, r.tolerance), srgb=False)
         written = write_light_field(staging, r.name, self.grid, lf, stats, half=r.half,
                                     depths=self.sampler.depths(), texture=r.texture,
-                                    extra_files=extra, listed_dir=self.out_dir)
+                                    extra_files=extra, listed_dir=self.out_dir,
+                                    error_png=plot)
         return {k: str(final[k]) for k in written} | {k: str(v) for k, v in extra.items()}
 
     def _staging_dir(self) -> Path:
@@ -415,8 +425,11 @@ def _summary(stats: dict) -> str:
     vd_text = f", view-dependent {vd:.2f}" if vd is not None else ""
     save = stats.get("savings")
     save_text = f", {save:.1f}x fewer evaluations than regular" if save else ""
+    over = stats.get("texel_views_over_tolerance")
+    over_text = (f"; {over} of {stats['texel_views']} texel-views over the tolerance "
+                 "(see the error plot)" if over else "")
     return (f"Light field {nx}x{ny} views, {res}x{res} ({stats['method']}) in "
-            f"{stats['wall_s']:.1f} s: {err_text}{vd_text}{save_text}")
+            f"{stats['wall_s']:.1f} s: {err_text}{vd_text}{save_text}{over_text}")
 
 
 def _lf_safe_name(name: str) -> str:

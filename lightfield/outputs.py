@@ -8,6 +8,8 @@ For a light field named NAME in OUT_DIR:
 * NAME.bounds.exr — multi-part, same part names, channels lo.R … hi.B (float32, outward;
   half with `half=True`, also rounded outward).
 * NAME_png/texture_Cam000.png … — 8-bit sRGB PNG per view.
+* NAME_error.png — the error plot (with bounds): per texel, the widest half-width of its
+  bounds over the views, coloured against the tolerance as the texture bake's plot.
 * parameters.cfg — the HCI 4D light-field benchmark's [intrinsics] / [extrinsics] / [meta].
 * NAME.stats.json — views, view_dependent_fraction, area_samples, regular_samples, …
 Camera views rendered with EEVEE are written by `views.render_views` as input_Cam000.png ….
@@ -163,6 +165,7 @@ def output_paths(out_dir: Path, name: str, grid: CameraGrid | None = None,
         files.update({"texture": out / f"{name}.exr", "png": out / f"{name}_png"})
         if bounds:
             files["bounds"] = out / f"{name}.bounds.exr"
+            files["error_plot"] = out / f"{name}_error.png"
     if views and grid is not None:
         files.update({f"view:{part_name(v)}": out / f"input_{part_name(v)}.png"
                       for v in range(grid.views)})
@@ -172,12 +175,13 @@ def output_paths(out_dir: Path, name: str, grid: CameraGrid | None = None,
 
 def write_light_field(out_dir: Path, name: str, grid: CameraGrid, lf, stats: dict,
                       half: bool = False, depths=None, texture: bool = True,
-                      extra_files: dict | None = None, listed_dir: Path | None = None
-                      ) -> dict[str, str]:
+                      extra_files: dict | None = None, listed_dir: Path | None = None,
+                      error_png: bytes | None = None) -> dict[str, str]:
     """All files but the EEVEE renders; returns {kind: path}. Without `texture` only
     parameters.cfg and the stats; without bounds (`lf.lo is None`: point sampling) no
-    bounds EXR. `extra_files` ({kind: path}, e.g. the views) are listed in the stats, and
-    the files as in `listed_dir` when given (a job writes to a staging folder first)."""
+    bounds EXR. `error_png` is the error plot's PNG (the job draws it: NAME_error.png).
+    `extra_files` ({kind: path}, e.g. the views) are listed in the stats, and the files as
+    in `listed_dir` when given (a job writes to a staging folder first)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = output_paths(out, name, texture=texture, bounds=lf.lo is not None)
@@ -186,6 +190,10 @@ def write_light_field(out_dir: Path, name: str, grid: CameraGrid, lf, stats: dic
         if lf.lo is not None:
             write_exr_bounds(files["bounds"], lf.lo, lf.hi)
         write_pngs(files["png"], lf.values)
+    if error_png is not None and "error_plot" in files:
+        files["error_plot"].write_bytes(error_png)
+    else:
+        files.pop("error_plot", None)
     meta = {}
     if depths is not None:
         meta["disp_min"], meta["disp_max"] = disparity_range(grid, depths)

@@ -234,18 +234,23 @@ def _store(planes: np.ndarray, view: int, buf: np.ndarray, res: int) -> None:
     planes[view] = buf.reshape(res, res, -1)[::-1].transpose(2, 0, 1)
 
 
-def max_bound_halfwidth(lf: RegularLightField) -> float:
-    """The largest half-width of the texel bounds over covered texels, a view at a time
-    (no full-grid float64 temporaries)."""
+def bound_halfwidths(lf: RegularLightField, tolerance: float
+                     ) -> tuple[np.ndarray, int, float]:
+    """(worst, over, largest) of the texel bounds' half-widths, a view at a time (no
+    full-grid float64 temporaries): per texel the largest over the views ((res, res), row
+    0 at v = 0, NaN off the mesh: the error plot), the covered texel-views over
+    `tolerance`, and the largest of all (0 without bounds)."""
+    worst = np.full(lf.coverage.shape, np.nan)
     if lf.lo is None or not lf.coverage.any():
-        return 0.0
+        return worst, 0, 0.0
     ok = lf.coverage
-    out = 0.0
+    over = 0
     for view in range(lf.lo.shape[0]):
-        half = 0.5 * (lf.hi[view][ok].astype(np.float64) - lf.lo[view][ok])
-        if half.size and np.isfinite(half).any():
-            out = max(out, float(np.nanmax(half)))
-    return out
+        half = 0.5 * (lf.hi[view].astype(np.float64) - lf.lo[view]).max(axis=-1)
+        half = np.where(np.isnan(half), np.inf, half)  # no bound: as wide as can be
+        over += int(np.count_nonzero(half[ok] > tolerance))
+        worst[ok] = np.fmax(worst[ok], half[ok])
+    return worst, over, float(worst[ok].max())
 
 
 def _texel_ranges(blo: np.ndarray, bhi: np.ndarray, res: int):

@@ -109,6 +109,10 @@ def draw_light_field_section(layout, context) -> None:
         vd = stats.get("view_dependent_fraction")
         if vd is not None:
             box.label(text=f"View-dependent fraction {vd:.2f}")
+        over = stats.get("texel_views_over_tolerance")
+        if over:
+            box.label(text=f"{over} of {stats['texel_views']} texel-views over the "
+                           "tolerance (error plot)", icon="ERROR")
 
 
 def _draw_last_stats(layout, settings) -> None:

@@ -20,6 +20,7 @@ from PIL import Image
 
 import affine_bake
 from affine_bake import cli
+from affine_bake.bake import errorplot
 from affine_bake.blender import lightfield_preview as lfp
 from affine_bake.cli import terminal as headless
 from affine_bake.jobs import lightfield as lightfield_job
@@ -66,6 +67,9 @@ def test_cli_happy_path_files(blend, tmp_path, capsys):
     with OpenEXR.File(str(out / "lightfield.bounds.exr"), separate_channels=True) as f:
         assert [p.name() for p in f.parts] == names
         lo, hi = f.parts[4].channels["lo.R"].pixels, f.parts[4].channels["hi.R"].pixels
+        half = np.stack([np.max([0.5 * (p.channels[f"hi.{c}"].pixels.astype(np.float64)
+                                        - p.channels[f"lo.{c}"].pixels) for c in "RGB"],
+                                axis=0) for p in f.parts])
     assert np.all(lo <= cam4["R"]) and np.all(cam4["R"] <= hi)
     # the texture of view 4 is the shaded radiance at its texel centres (row 0 = top)
     sc = bpy.context.scene
@@ -98,12 +102,24 @@ def test_cli_happy_path_files(blend, tmp_path, capsys):
     assert st["regular_samples"] == 9 * RES * RES
     assert 0.0 <= st["view_dependent_fraction"] <= 1.0
     assert st["files"]["texture"] == str(out / "lightfield.exr")
+    # texel-views over the tolerance, counted from the bounds file, and their error plot
+    assert st["texel_views"] == half.size and 0 < st["texel_views_over_tolerance"] < half.size
+    assert st["texel_views_over_tolerance"] == int(np.count_nonzero(half > TOL))
+    assert st["texel_max_bound_halfwidth"] == pytest.approx(half.max(), rel=1e-6)
+    assert f"{st['texel_views_over_tolerance']} of {half.size} texel-views over" in printed
+    with Image.open(out / "lightfield_error.png") as plot:
+        rgb = np.asarray(plot.convert("RGB"))
+    assert rgb.shape[1] == 256 and rgb.shape[0] > 256  # 16² upscaled, the legend below
+    worst = np.flipud(half.max(axis=0))  # per texel over the views, row 0 at the bottom
+    over_rgb = rgb[:256][::-1][::16, ::16]  # the body, one pixel per texel, bottom first
+    is_over = np.all(over_rgb == np.round(np.array(errorplot.OVER) * 255), axis=-1)
+    assert np.array_equal(is_over, worst > TOL)
     # PNG textures and the EEVEE views (HCI names); nothing else, no staging left over
     pngs = [f"lightfield_png/texture_Cam{v:03d}.png" for v in range(9)]
     views = [f"input_Cam{v:03d}.png" for v in range(9)]
     assert _tree(out) == sorted(["lightfield.exr", "lightfield.bounds.exr", "lightfield_png",
-                                 "parameters.cfg", "lightfield.stats.json", "lightfield_sweep.gif",
-                                 *pngs, *views])
+                                 "lightfield_error.png", "parameters.cfg",
+                                 "lightfield.stats.json", "lightfield_sweep.gif", *pngs, *views])
     assert _tree(tmp_path) == sorted(["lf", *("lf/" + p for p in _tree(out))])
     view4 = bpy.data.images.load(str(out / "input_Cam004.png"))
     assert tuple(view4.size) == (16, 16)
@@ -405,8 +421,10 @@ def test_panel_section_names_real_settings(registered):
 
     settings.lf_last_stats = json.dumps({"num_cams": [3, 3], "resolution": [16, 16],
                                          "certified_max_error": 1e-3,
-                                         "view_dependent_fraction": 0.1})
+                                         "view_dependent_fraction": 0.1, "texel_views": 2304,
+                                         "texel_views_over_tolerance": 7})
     sidebar.draw_light_field_section(Layout(), Ctx())
-    for key in ("lf_grid_x", "lf_grid_y", "lf_baseline", "lf_focus", "lf_camera"):
+    for key in ("lf_grid_x", "lf_grid_y", "lf_baseline", "lf_focus", "lf_camera", "jobs",
+                "7 of 2304 texel-views over the tolerance (error plot)"):
         assert key in names
     assert any("own shadows" in n for n in names)
