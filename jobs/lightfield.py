@@ -356,7 +356,8 @@ class LightFieldJob(SlicedJob):
             "resolution": res, "leaves": 0, "levels": 0, "area_samples": 0,
             "view_dependent_fraction": None, "certified_max_error": None,
             "tolerance": r.tolerance}
-        adaptive = base["area_samples"] + lf.point_samples
+        point_bounds = lf.point_samples if lf.lo is not None else 0  # one per sample
+        adaptive = base["area_samples"] + lf.point_samples + point_bounds
         if auto:
             adaptive += auto["first_pass_area_samples"] if auto["chosen"] != AUTO_CAP else 0
         if lf.lo is not None:
@@ -369,7 +370,8 @@ class LightFieldJob(SlicedJob):
             "tolerance": r.tolerance, "resolution": [res, res], "camera": self.camera.name,
             "num_cams": [g.num_x, g.num_y], "baseline": g.baseline,
             "focus_distance": g.focus_distance, "views": g.views, "grid": g.to_dict(),
-            "point_samples": int(lf.point_samples), "regular_samples": regular,
+            "point_samples": int(lf.point_samples), "point_bounds": int(point_bounds),
+            "regular_samples": regular,
             "adaptive_evaluations": int(adaptive),
             "savings": float(regular / adaptive) if adaptive else None,
             "lighting": LIGHTING_NOTE, "lights": [light.name for light in s.lighting.lights],

@@ -18,6 +18,11 @@ from .sampler4d import CHUNK_PAIRS, LightFieldSampler, PairModels, join_regions
 
 CONVERGED, LIMIT, BUDGET = 1, 4, 8
 BATCH_BOXES = 8192  # boxes per refinement step: several chunks of pairs for the workers
+# The arithmetic that bounds a sampled texel-view at its point: there only rounding is
+# uncertain, so intervals are about as tight as affine forms (on a glossy disc, 57 634
+# against 55 545 texel-views over the tolerance) in less time (the job 6.0 s against
+# 8.0 s; docs/lightfield.md, "Refinement").
+POINT_BOUNDS = "ia"
 
 
 @dataclass
@@ -297,7 +302,9 @@ def regular_steps(leaves: LightFieldLeaves, sampler: LightFieldSampler, resoluti
 class ViewTexels:
     """The regular array one view at a time: what every view reads (the texel centres,
     the (leaf, triangle) lookup, the view-wide models) is set up once; `view(v)` gives a
-    view's buffers. Built the same in a worker process (`view_texels`)."""
+    view's buffers. A texel-view whose leaf did not converge is sampled at its point and
+    bounded there (one point and one interval evaluation). Built the same in a worker
+    process (`view_texels`)."""
 
     def __init__(self, leaves: LightFieldLeaves, sampler: LightFieldSampler,
                  resolution: int, dtype=np.float32) -> None:
@@ -346,23 +353,24 @@ class ViewTexels:
         bhi_out[idx[found]] = _up(m.hi[pair], bt)
         missing = np.concatenate([idx[~found], np.flatnonzero(cover & (leaf_of < 0))])
         missing = missing[~np.isin(missing, limit_idx)]
-        if len(limit_idx):
-            xl = np.concatenate([uv[limit_idx], np.tile([[s, t]], (len(limit_idx), 1))], axis=1)
-            vals[limit_idx] = sampler.points(xl).astype(dtype)
-            keyl = leaf_of[limit_idx] * T + tri[limit_idx]
-            pl = _find_pairs(lookup, keyl)[0]
-            blo_out[limit_idx] = _down(m.lo[pl], bt)
-            bhi_out[limit_idx] = _up(m.hi[pl], bt)
-        if len(missing):
-            xm = np.concatenate([uv[missing], np.tile([[s, t]], (len(missing), 1))], axis=1)
-            pv = sampler.points(xm)
-            vals[missing] = pv.astype(dtype)
+        # texel-views no converged leaf's model gives: sampled at the point and bounded
+        # there, within their leaf's bound (an unconverged leaf's pair, else the leaf's)
+        point = np.concatenate([limit_idx, missing])
+        if len(point):
+            x = np.concatenate([uv[point], np.tile([[s, t]], (len(point), 1))], axis=1)
+            vals[point] = sampler.points(x).astype(dtype)
+            near = sampler.bounds(x, x, POINT_BOUNDS)
+            leaf_lo = np.full((len(point), C), -np.inf)
+            leaf_hi = np.full((len(point), C), np.inf)
+            pl = _find_pairs(lookup, leaf_of[limit_idx] * T + tri[limit_idx])[0]
+            leaf_lo[:len(limit_idx)], leaf_hi[:len(limit_idx)] = m.lo[pl], m.hi[pl]
             lf = leaf_of[missing]
-            ok = lf >= 0
-            blo_out[missing] = np.where(ok[:, None], _down(leaves.lo[np.maximum(lf, 0)], bt),
-                                        _down(pv, bt))
-            bhi_out[missing] = np.where(ok[:, None], _up(leaves.hi[np.maximum(lf, 0)], bt),
-                                        _up(pv, bt))
+            ok = len(limit_idx) + np.flatnonzero(lf >= 0)
+            leaf_lo[ok], leaf_hi[ok] = leaves.lo[lf[lf >= 0]], leaves.hi[lf[lf >= 0]]
+            lo = np.fmax(leaf_lo, near.lo)  # both hold the value: so does their overlap
+            hi = np.fmin(leaf_hi, near.hi)
+            lo[~np.isfinite(lo) & ~np.isfinite(hi)] = np.nan  # no bound at all
+            blo_out[point], bhi_out[point] = _down(lo, bt), _up(hi, bt)
         self.static.fill(here, s, t, vals, blo_out, bhi_out)
         return vals, blo_out, bhi_out, sampler.point_samples - before
 

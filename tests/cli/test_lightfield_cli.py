@@ -102,18 +102,9 @@ def test_cli_happy_path_files(blend, tmp_path, capsys):
     assert st["regular_samples"] == 9 * RES * RES
     assert 0.0 <= st["view_dependent_fraction"] <= 1.0
     assert st["files"]["texture"] == str(out / "lightfield.exr")
-    # texel-views over the tolerance, counted from the bounds file, and their error plot
-    assert st["texel_views"] == half.size and 0 < st["texel_views_over_tolerance"] < half.size
-    assert st["texel_views_over_tolerance"] == int(np.count_nonzero(half > TOL))
-    assert st["texel_max_bound_halfwidth"] == pytest.approx(half.max(), rel=1e-6)
-    assert f"{st['texel_views_over_tolerance']} of {half.size} texel-views over" in printed
-    with Image.open(out / "lightfield_error.png") as plot:
-        rgb = np.asarray(plot.convert("RGB"))
-    assert rgb.shape[1] == 256 and rgb.shape[0] > 256  # 16² upscaled, the legend below
-    worst = np.flipud(half.max(axis=0))  # per texel over the views, row 0 at the bottom
-    over_rgb = rgb[:256][::-1][::16, ::16]  # the body, one pixel per texel, bottom first
-    is_over = np.all(over_rgb == np.round(np.array(errorplot.OVER) * 255), axis=-1)
-    assert np.array_equal(is_over, worst > TOL)
+    # every texel-view within the tolerance, as the bounds file says
+    assert st["texel_views"] == half.size and st["texel_views_over_tolerance"] == 0
+    assert half.max() <= TOL and "over the tolerance" not in printed
     # PNG textures and the EEVEE views (HCI names); nothing else, no staging left over
     pngs = [f"lightfield_png/texture_Cam{v:03d}.png" for v in range(9)]
     views = [f"input_Cam{v:03d}.png" for v in range(9)]
@@ -162,6 +153,30 @@ def test_cli_inside_blender_mc_texture_only(blend, tmp_path):
     st = json.loads((out / "pts.stats.json").read_text())
     assert st["certified_max_error"] is None and st["method"] == "mc"
     assert st["point_samples"] == st["regular_samples"] == 2 * 8 * 8
+
+
+def test_cli_counts_and_plots_the_texel_views_over_the_tolerance(blend, tmp_path, capsys):
+    out, tol = tmp_path / "lf", 3e-6  # below what the glossy lobe's bounds reach
+    assert cli.main(_args(blend, out, "--texture-only", "--tolerance", str(tol))) == 0
+    printed = capsys.readouterr().out
+    st = json.loads((out / "lightfield.stats.json").read_text())
+    with OpenEXR.File(str(out / "lightfield.bounds.exr"), separate_channels=True) as f:
+        half = np.stack([np.max([0.5 * (p.channels[f"hi.{c}"].pixels.astype(np.float64)
+                                        - p.channels[f"lo.{c}"].pixels) for c in "RGB"],
+                                axis=0) for p in f.parts])
+    over = int(np.count_nonzero(half > tol))
+    assert st["texel_views"] == half.size and 0 < st["texel_views_over_tolerance"] == over
+    assert over < half.size
+    assert st["texel_max_bound_halfwidth"] == pytest.approx(half.max(), rel=1e-6)
+    assert f"{over} of {half.size} texel-views over the tolerance" in printed
+    assert st["files"]["error_plot"] == str(out / "lightfield_error.png")
+    with Image.open(out / "lightfield_error.png") as plot:
+        rgb = np.asarray(plot.convert("RGB"))
+    assert rgb.shape[1] == 256 and rgb.shape[0] > 256  # 16² upscaled, the legend below
+    worst = np.flipud(half.max(axis=0))  # per texel over the views, row 0 at the bottom
+    body = rgb[:256][::-1][::16, ::16]  # the plot's body, one pixel per texel, bottom first
+    red = np.all(body == np.round(np.array(errorplot.OVER) * 255), axis=-1)
+    assert red.any() and np.array_equal(red, worst > tol)
 
 
 @pytest.mark.parametrize("extra, needle", [

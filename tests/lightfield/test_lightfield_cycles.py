@@ -175,6 +175,36 @@ def test_adaptive_saves_evaluations():
     assert np.abs(lf.values[80] - ref).max() < 2e-3
 
 
+def test_sampled_texel_views_are_bounded_at_their_point_and_contain_cycles():
+    """A tolerance the glossy lobe cannot meet at a texel: its leaves stop unconverged,
+    their texel-views are sampled, and each is bounded at its point (refine4d.POINT_BOUNDS),
+    far tighter than its leaf; such a point bound holds Cycles' value at Cycles' own
+    sample point, and the regular array's bounds hold our values at the texel centres."""
+    sc, obj, mat, grid = scenes.light_field_scene(scenes.glossy)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = light_field_sampler(obj, sc, grid=grid)
+    leaves = refine4d.refine(s, RES, tolerance=1e-4)
+    limit = (leaves.flags & refine4d.LIMIT) != 0
+    leaf_half = 0.5 * (leaves.hi[limit] - leaves.lo[limit]).max()
+    lf = refine4d.regular(leaves, s, RES)
+    _, over, largest = refine4d.bound_halfwidths(lf, 1e-4)
+    print(f"{lf.point_samples} texel-views sampled; widest leaf {leaf_half:.3g}, widest "
+          f"texel-view {largest:.3g}; {over} over 1e-4")
+    assert lf.point_samples > RES * RES and largest < 0.1 * leaf_half
+    uv = oracle.pixel_centres(RES)
+    for view in (0, 4, 8):
+        x = np.concatenate([uv, np.tile(grid.grid_coords()[view], (len(uv), 1))], axis=1)
+        ours = s.points(x).reshape(RES, RES, 3)
+        assert np.all(lf.lo[view] <= ours) and np.all(ours <= lf.hi[view])
+        ref = cycles_view(sc, obj, mat, grid, view).reshape(-1, 3)
+        at = np.concatenate([oracle.bake_sample_uvs(RES), x[:, 2:]], axis=1)
+        near = s.bounds(at, at, refine4d.POINT_BOUNDS)
+        slack = 1e-6 * np.maximum(np.abs(ref), 1.0)  # Cycles' float32
+        assert np.all(near.lo <= ref + slack) and np.all(ref - slack <= near.hi)
+        assert (near.hi - near.lo).max() < 0.1 * leaf_half
+
+
 def test_view_dependence_of_a_diffuse_box_at_wide_baseline():
     """A box where the Mix factor is exactly 0 (diffuse only) is view-independent even when
     the masked-out glossy lobe's affine form is unbounded over the wide (s, t) range: the
