@@ -360,9 +360,10 @@ class LightFieldJob(SlicedJob):
         adaptive = base["area_samples"] + lf.point_samples + point_bounds
         if auto:
             adaptive += auto["first_pass_area_samples"] if auto["chosen"] != AUTO_CAP else 0
-        if lf.lo is not None:
+        if lf.lo is not None:  # what the views deliver, not what the leaves reached
             _, over, largest = widths
-            base.update({"texel_max_bound_halfwidth": largest, "texel_views": regular,
+            base.update({"leaf_max_error": base["certified_max_error"],
+                         "certified_max_error": largest, "texel_views": regular,
                          "texel_views_over_tolerance": over})
         base.update({
             "object": self.obj.name, "material": self.material.name, "uv_map": r.uv_map,

@@ -167,7 +167,8 @@ def test_cli_counts_and_plots_the_texel_views_over_the_tolerance(blend, tmp_path
     over = int(np.count_nonzero(half > tol))
     assert st["texel_views"] == half.size and 0 < st["texel_views_over_tolerance"] == over
     assert over < half.size
-    assert st["texel_max_bound_halfwidth"] == pytest.approx(half.max(), rel=1e-6)
+    assert st["certified_max_error"] == pytest.approx(half.max(), rel=1e-6)
+    assert st["leaf_max_error"] > st["certified_max_error"]  # the sampled ones are tighter
     assert f"{over} of {half.size} texel-views over the tolerance" in printed
     assert st["files"]["error_plot"] == str(out / "lightfield_error.png")
     with Image.open(out / "lightfield_error.png") as plot:
