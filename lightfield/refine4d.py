@@ -353,26 +353,32 @@ class ViewTexels:
         bhi_out[idx[found]] = _up(m.hi[pair], bt)
         missing = np.concatenate([idx[~found], np.flatnonzero(cover & (leaf_of < 0))])
         missing = missing[~np.isin(missing, limit_idx)]
-        # texel-views no converged leaf's model gives: sampled at the point and bounded
-        # there, within their leaf's bound (an unconverged leaf's pair, else the leaf's)
         point = np.concatenate([limit_idx, missing])
         if len(point):
             x = np.concatenate([uv[point], np.tile([[s, t]], (len(point), 1))], axis=1)
             vals[point] = sampler.points(x).astype(dtype)
-            near = sampler.bounds(x, x, POINT_BOUNDS)
-            leaf_lo = np.full((len(point), C), -np.inf)
-            leaf_hi = np.full((len(point), C), np.inf)
-            pl = _find_pairs(lookup, leaf_of[limit_idx] * T + tri[limit_idx])[0]
-            leaf_lo[:len(limit_idx)], leaf_hi[:len(limit_idx)] = m.lo[pl], m.hi[pl]
-            lf = leaf_of[missing]
-            ok = len(limit_idx) + np.flatnonzero(lf >= 0)
-            leaf_lo[ok], leaf_hi[ok] = leaves.lo[lf[lf >= 0]], leaves.hi[lf[lf >= 0]]
-            lo = np.fmax(leaf_lo, near.lo)  # both hold the value: so does their overlap
-            hi = np.fmin(leaf_hi, near.hi)
-            lo[~np.isfinite(lo) & ~np.isfinite(hi)] = np.nan  # no bound at all
+            lo, hi = self._point_bounds(x, leaf_of, limit_idx, missing)
             blo_out[point], bhi_out[point] = _down(lo, bt), _up(hi, bt)
         self.static.fill(here, s, t, vals, blo_out, bhi_out)
         return vals, blo_out, bhi_out, sampler.point_samples - before
+
+    def _point_bounds(self, x: np.ndarray, leaf_of: np.ndarray, limit_idx: np.ndarray,
+                      missing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the sampled texel-views (the texels `limit_idx`, then `missing`, at the
+        4D points x): at the point (POINT_BOUNDS) within their leaf's bound (an unconverged
+        leaf's pair, else the leaf's): both hold the value, so their overlap does."""
+        leaves, m, C = self.leaves, self.leaves.models, self.sampler.channels
+        near = self.sampler.bounds(x, x, POINT_BOUNDS)
+        lo, hi = np.full((len(x), C), -np.inf), np.full((len(x), C), np.inf)
+        key = leaf_of[limit_idx] * self.T + self.tri[limit_idx]
+        pair = _find_pairs(self.lookup, key)[0]
+        lo[:len(limit_idx)], hi[:len(limit_idx)] = m.lo[pair], m.hi[pair]
+        leaf = leaf_of[missing]
+        rows = len(limit_idx) + np.flatnonzero(leaf >= 0)
+        lo[rows], hi[rows] = leaves.lo[leaf[leaf >= 0]], leaves.hi[leaf[leaf >= 0]]
+        lo, hi = np.fmax(lo, near.lo), np.fmin(hi, near.hi)
+        lo[~np.isfinite(lo) & ~np.isfinite(hi)] = np.nan  # no bound at all
+        return lo, hi
 
 
 def view_texels(sampler: LightFieldSampler, leaves: LightFieldLeaves, resolution: int,
