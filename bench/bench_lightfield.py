@@ -283,12 +283,14 @@ def main(argv: list[str] | None = None) -> int:
     if a.cmd == "child":
         print(json.dumps(child(a.grid, a.res, a.half)))
         return 0
-    result = {"machine": record.machine()}
+    result = {"machine": record.machine()}  # each section keeps the machine it ran on
     if a.cmd in ("memory", "all"):
         key = "memory_half" if a.half else "memory"
         result[key] = bench_memory(_sizes(a.sizes), a.full, a.half)
+        result["memory_machine"] = result["machine"]
     if a.cmd in ("cycles", "all"):
         result["cycles"] = [bench_cycles(int(g), a.res, a.repeats) for g in a.grids.split(",")]
+        result["cycles_machine"] = result["machine"]
         if len(result["cycles"]) > 1:
             plot_grid_chart(result["cycles"], ROOT / "docs" / "img" / "lightfield_grid.png")
     print(doc_tables.lightfield_md(write(result)))

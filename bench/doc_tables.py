@@ -333,7 +333,8 @@ def lightfield_memory_md(res: dict, key: str = "memory") -> str:
             f"17 × 17 × 1024² (≤ {f['extrapolated_evaluations']:,.0f} evaluations, "
             f"pessimistic) extrapolates to {_mb(f['extrapolated_17x17_1024_bytes'])} for the "
             f"job ({_mb(f['extrapolated_17x17_1024_peak_rss'])} peak RSS) against "
-            f"{_mb(mem['mem_available'])} available. Measured {_load_note(res['machine'])}.\n")
+            f"{_mb(mem['mem_available'])} available. Measured "
+            f"{_load_note(res.get('memory_machine', res['machine']))}.\n")
 
 
 def lightfield_cycles_md(res: dict) -> str:
@@ -348,7 +349,8 @@ def lightfield_cycles_md(res: dict) -> str:
              f"{c['eval_ratio_cycles_over_ours']:.1f}×",
              f"{c['wall_ratio_cycles_over_ours']:.2f}×", f"{c['max_abs_error_vs_cycles']:.2g}"]
             for c in res["cycles"]]
-    return _table(head, rows) + f"\nMeasured {_load_note(res['machine'])}.\n"
+    machine = res.get("cycles_machine", res["machine"])
+    return _table(head, rows) + f"\nMeasured {_load_note(machine)}.\n"
 
 
 def lightfield_md(res: dict) -> str:
